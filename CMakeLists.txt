@@ -1,0 +1,74 @@
+cmake_minimum_required(VERSION 3.24)
+project(disc VERSION 0.1.0 DESCRIPTION "GPU-first open-set 3D semantic mapping" LANGUAGES CXX)
+
+include(CheckLanguage)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# CUDA is on by default where a CUDA compiler exists; a plain g++ build needs no nvcc at all.
+check_language(CUDA)
+set(_disc_cuda_default OFF)
+if(CMAKE_CUDA_COMPILER)
+  set(_disc_cuda_default ON)
+endif()
+option(DISC_ENABLE_CUDA "Build the CUDA backend's tests, benchmarks and examples" ${_disc_cuda_default})
+option(DISC_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(DISC_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(DISC_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+
+if(DISC_ENABLE_CUDA)
+  if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES AND NOT DEFINED ENV{CUDAARCHS})
+    set(CMAKE_CUDA_ARCHITECTURES 90)  # Hopper (H100/H200), the cards disc is tuned on
+  endif()
+  enable_language(CUDA)
+  find_package(CUDAToolkit REQUIRED)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(disc_dependencies)
+
+add_library(disc INTERFACE)
+add_library(disc::disc ALIAS disc)
+target_include_directories(disc INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(disc INTERFACE cxx_std_20)
+target_link_libraries(disc INTERFACE disc::cccl Eigen3::Eigen OpenMP::OpenMP_CXX)
+# Every user of disc's CUDA side needs these: DISC_HD lambdas and constexpr functions on device,
+# and OpenMP for the host backend inside .cu translation units.
+# C++20 for nvcc too, unless the consumer picked a CUDA_STANDARD itself (cxx_std_20 covers host
+# compilers only, and CMake before 3.26 knows no C++20 flag for nvcc).
+target_compile_options(disc INTERFACE
+  $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xcompiler=-fopenmp>
+  $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<NOT:$<BOOL:$<TARGET_PROPERTY:CUDA_STANDARD>>>>:-std=c++20>)
+
+# Warnings are errors in disc's own tests, benchmarks and examples (never imposed on users).
+add_library(disc_warnings INTERFACE)
+target_compile_options(disc_warnings INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Werror>
+  $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra,-Werror
+                             --diag-suppress=20011,20012,20013,20014,20015>)
+
+if(DISC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DISC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(DISC_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# Package: find_package(disc CONFIG REQUIRED) then target_link_libraries(app PRIVATE disc::disc).
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS disc EXPORT disc-targets)
+set(DISC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/disc)
+install(EXPORT disc-targets NAMESPACE disc:: DESTINATION ${DISC_CMAKE_DIR})
+configure_package_config_file(cmake/disc-config.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/disc-config.cmake INSTALL_DESTINATION ${DISC_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/disc-config-version.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/disc-config.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/disc-config-version.cmake
+              cmake/disc_dependencies.cmake
+        DESTINATION ${DISC_CMAKE_DIR})

@@ -1,0 +1,164 @@
+// Element-wise bulk primitives: parallel loops, transforms, fills, gathers and compaction.
+//
+// Every function takes the execution policy first and views that the policy can access. Functors
+// run in parallel on either backend, so they are DISC_HD (or __host__ __device__ lambdas under
+// nvcc), must not throw, and must not depend on the order of calls. Calls with disc::cuda are
+// asynchronous on the policy's stream unless they return a value to the host.
+#pragma once
+
+#include <disc/core/detail/checks.hpp>
+#include <disc/core/detail/thrust_policy.hpp>
+#include <disc/core/execution.hpp>
+#include <disc/core/view.hpp>
+
+#include <thrust/copy.h>
+#include <thrust/count.h>
+#include <thrust/fill.h>
+#include <thrust/for_each.h>
+#include <thrust/gather.h>
+#include <thrust/iterator/counting_iterator.h>
+#include <thrust/scatter.h>
+#include <thrust/sequence.h>
+#include <thrust/transform.h>
+
+#include <cstddef>
+
+namespace disc {
+
+/// Calls `f(i)` for every i in [0, n), in parallel and in no particular order.
+template <execution_policy P, class F>
+void for_each_index(const P& policy, std::size_t n, F f) {
+  if (n == 0) return;
+  detail::with_thrust(policy, "disc::for_each_index", [&](auto&& tp) {
+    thrust::for_each_n(tp, thrust::counting_iterator<std::size_t>(0), n, f);
+  });
+}
+
+/// out[i] = f(in[i]). `in` and `out` have equal sizes and may be the same view.
+template <execution_policy P, viewable In, viewable Out, class F>
+void transform(const P& policy, In&& in_arg, Out&& out_arg, F f) {
+  auto in = as_view(in_arg);
+  auto out = as_view(out_arg);
+  detail::require_equal_sizes(in.size(), out.size(), "disc::transform", "in", "out");
+  if (in.empty()) return;
+  detail::with_thrust(policy, "disc::transform", [&](auto&& tp) {
+    thrust::transform(tp, in.begin(), in.end(), out.begin(), f);
+  });
+}
+
+/// out[i] = value for every element.
+template <execution_policy P, viewable Out>
+void fill(const P& policy, Out&& out_arg, const std::remove_const_t<element_t<Out>>& value) {
+  auto out = as_view(out_arg);
+  if (out.empty()) return;
+  detail::with_thrust(policy, "disc::fill",
+                      [&](auto&& tp) { thrust::fill(tp, out.begin(), out.end(), value); });
+}
+
+/// out[i] = start + i * step.
+template <execution_policy P, viewable Out, class T = element_t<Out>>
+void sequence(const P& policy, Out&& out_arg, T start = T(0), T step = T(1)) {
+  auto out = as_view(out_arg);
+  if (out.empty()) return;
+  detail::with_thrust(policy, "disc::sequence", [&](auto&& tp) {
+    thrust::sequence(tp, out.begin(), out.end(), start, step);
+  });
+}
+
+/// dst[i] = src[i]; both views are in the policy's memory space and have equal sizes. For copies
+/// between host and device memory see disc/core/copy.hpp.
+template <execution_policy P, viewable Src, viewable Dst>
+void copy(const P& policy, Src&& src_arg, Dst&& dst_arg) {
+  auto src = as_view(src_arg);
+  auto dst = as_view(dst_arg);
+  detail::require_equal_sizes(src.size(), dst.size(), "disc::copy", "src", "dst");
+  if (src.empty()) return;
+  detail::with_thrust(policy, "disc::copy",
+                      [&](auto&& tp) { thrust::copy(tp, src.begin(), src.end(), dst.begin()); });
+}
+
+/// out[i] = in[map[i]]. `map` and `out` have equal sizes; every map entry is < in.size()
+/// (checked only by the caller: indices are not scanned).
+template <execution_policy P, viewable Map, viewable In, viewable Out>
+void gather(const P& policy, Map&& map_arg, In&& in_arg, Out&& out_arg) {
+  auto map = as_view(map_arg);
+  auto in = as_view(in_arg);
+  auto out = as_view(out_arg);
+  detail::require_equal_sizes(map.size(), out.size(), "disc::gather", "map", "out");
+  if (map.empty()) return;
+  detail::with_thrust(policy, "disc::gather", [&](auto&& tp) {
+    thrust::gather(tp, map.begin(), map.end(), in.begin(), out.begin());
+  });
+}
+
+/// out[map[i]] = in[i]. `map` and `in` have equal sizes; map entries are < out.size() and
+/// distinct (with duplicates one of the writes wins, unspecified which).
+template <execution_policy P, viewable In, viewable Map, viewable Out>
+void scatter(const P& policy, In&& in_arg, Map&& map_arg, Out&& out_arg) {
+  auto in = as_view(in_arg);
+  auto map = as_view(map_arg);
+  auto out = as_view(out_arg);
+  detail::require_equal_sizes(in.size(), map.size(), "disc::scatter", "in", "map");
+  if (in.empty()) return;
+  detail::with_thrust(policy, "disc::scatter", [&](auto&& tp) {
+    thrust::scatter(tp, in.begin(), in.end(), map.begin(), out.begin());
+  });
+}
+
+/// Copies, in order, the elements with pred(x) true to the front of `out` and returns how many.
+/// `out` must hold in.size() elements. Blocks until the count is known.
+template <execution_policy P, viewable In, viewable Out, class Pred>
+std::size_t copy_if(const P& policy, In&& in_arg, Out&& out_arg, Pred pred) {
+  auto in = as_view(in_arg);
+  auto out = as_view(out_arg);
+  detail::require_capacity(in.size(), out.size(), "disc::copy_if", "out");
+  if (in.empty()) return 0;
+  return detail::with_thrust(policy, "disc::copy_if", [&](auto&& tp) {
+    return static_cast<std::size_t>(thrust::copy_if(tp, in.begin(), in.end(), out.begin(), pred)
+                                    - out.begin());
+  });
+}
+
+/// Copies, in order, in[i] where pred(stencil[i]) to the front of `out`; returns how many.
+template <execution_policy P, viewable In, viewable Stencil, viewable Out, class Pred>
+std::size_t copy_if(const P& policy, In&& in_arg, Stencil&& stencil_arg, Out&& out_arg, Pred pred) {
+  auto in = as_view(in_arg);
+  auto stencil = as_view(stencil_arg);
+  auto out = as_view(out_arg);
+  detail::require_equal_sizes(in.size(), stencil.size(), "disc::copy_if", "in", "stencil");
+  detail::require_capacity(in.size(), out.size(), "disc::copy_if", "out");
+  if (in.empty()) return 0;
+  return detail::with_thrust(policy, "disc::copy_if", [&](auto&& tp) {
+    return static_cast<std::size_t>(
+        thrust::copy_if(tp, in.begin(), in.end(), stencil.begin(), out.begin(), pred)
+        - out.begin());
+  });
+}
+
+/// Compaction of an index range: writes, ascending, every i in [0, n) with pred(i) to `out`
+/// and returns how many. `out` must hold n elements.
+template <execution_policy P, viewable Out, class Pred>
+std::size_t select_indices(const P& policy, std::size_t n, Out&& out_arg, Pred pred) {
+  using I = std::remove_const_t<element_t<Out>>;
+  auto out = as_view(out_arg);
+  detail::require_capacity(n, out.size(), "disc::select_indices", "out");
+  if (n == 0) return 0;
+  return detail::with_thrust(policy, "disc::select_indices", [&](auto&& tp) {
+    thrust::counting_iterator<I> first(0);
+    return static_cast<std::size_t>(
+        thrust::copy_if(tp, first, first + static_cast<std::ptrdiff_t>(n), out.begin(), pred)
+        - out.begin());
+  });
+}
+
+/// The number of elements with pred(x) true. Blocks until it is known.
+template <execution_policy P, viewable In, class Pred>
+std::size_t count_if(const P& policy, In&& in_arg, Pred pred) {
+  auto in = as_view(in_arg);
+  if (in.empty()) return 0;
+  return detail::with_thrust(policy, "disc::count_if", [&](auto&& tp) {
+    return static_cast<std::size_t>(thrust::count_if(tp, in.begin(), in.end(), pred));
+  });
+}
+
+}  // namespace disc

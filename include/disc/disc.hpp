@@ -1,0 +1,4 @@
+// The umbrella header: every public disc module.
+#pragma once
+
+#include <disc/core.hpp>

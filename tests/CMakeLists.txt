@@ -1,0 +1,44 @@
+find_package(Catch2 2 REQUIRED)
+
+add_library(disc_catch_main OBJECT support/catch_main.cpp)
+target_link_libraries(disc_catch_main PUBLIC Catch2::Catch2)
+
+# Tests may read the real RGB-D frames in ../shared/data beside the checkout.
+set(DISC_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data")
+
+# One host binary per module from tests/<module>/*.cpp (g++), and in a CUDA build one more
+# compiled by nvcc from a single generated translation unit that includes the same sources, so
+# one binary runs both backends and compares them. CUDA binaries carry the ctest label `cuda`.
+function(disc_test_module module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  add_executable(disc_test_${module} ${sources})
+  target_link_libraries(disc_test_${module} PRIVATE disc::disc disc_catch_main disc_warnings)
+  target_compile_definitions(disc_test_${module} PRIVATE DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}")
+  add_test(NAME ${module} COMMAND disc_test_${module})
+  set_tests_properties(${module} PROPERTIES LABELS host)
+  if(DISC_ENABLE_CUDA)
+    set(unity_source "// generated: the ${module} tests in one nvcc translation unit\n")
+    foreach(source IN LISTS sources)
+      string(APPEND unity_source "#include \"${source}\"\n")
+    endforeach()
+    set(unity ${CMAKE_CURRENT_BINARY_DIR}/${module}_cuda.cu)
+    file(CONFIGURE OUTPUT ${unity} CONTENT "${unity_source}")
+    add_executable(disc_test_${module}_cuda ${unity})
+    target_link_libraries(disc_test_${module}_cuda PRIVATE disc::disc disc_catch_main disc_warnings)
+    target_compile_definitions(disc_test_${module}_cuda PRIVATE
+                               DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}")
+    add_test(NAME ${module}_cuda COMMAND disc_test_${module}_cuda)
+    set_tests_properties(${module}_cuda PROPERTIES LABELS cuda)
+  endif()
+endfunction()
+
+disc_test_module(core)
+
+# The package is usable both ways: installed + find_package, and add_subdirectory.
+foreach(mode IN ITEMS package subdirectory)
+  add_test(NAME consumer_${mode}
+    COMMAND ${CMAKE_COMMAND} -DMODE=${mode} -DDISC_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+            -DDISC_BINARY_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_${mode}
+            -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
+  set_tests_properties(consumer_${mode} PROPERTIES LABELS "host;package")
+endforeach()

@@ -1,0 +1,294 @@
+// The bulk primitives against the std algorithms, on adversarial sizes, for every policy.
+#include "../support/test_support.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+
+namespace core_primitives_test {
+
+using disc_test::adversarial_sizes;
+using disc_test::make_policy;
+using disc_test::random_integers;
+
+struct times_three {
+  DISC_HD std::uint64_t operator()(std::uint64_t x) const { return 3 * x + 1; }
+};
+struct negate {
+  DISC_HD int operator()(int x) const { return -x; }
+};
+struct descending {
+  DISC_HD bool operator()(float a, float b) const { return a > b; }
+};
+struct is_odd {
+  DISC_HD bool operator()(std::uint64_t x) const { return (x & 1u) != 0; }
+};
+
+}  // namespace core_primitives_test
+
+using namespace core_primitives_test;
+
+TEMPLATE_TEST_CASE("for_each_index, transform, fill and sequence", "[core]", DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> a(policy, n), b(policy, n);
+    auto av = a.view();
+    disc::for_each_index(policy, n, [=] DISC_HD(std::size_t i) { av[i] = i * i; });
+    disc::transform(policy, a, b, times_three{});
+    auto got = disc::to_host(policy, b);
+    std::vector<std::uint64_t> want(n);
+    for (std::size_t i = 0; i < n; ++i)
+      want[i] = 3 * i * i + 1;
+    REQUIRE(got == want);
+
+    disc::fill(policy, a, std::uint64_t{7});
+    REQUIRE(disc::to_host(policy, a) == std::vector<std::uint64_t>(n, 7));
+    disc::sequence(policy, a, std::uint64_t{5}, std::uint64_t{2});
+    std::vector<std::uint64_t> seq(n);
+    for (std::size_t i = 0; i < n; ++i)
+      seq[i] = 5 + 2 * i;
+    REQUIRE(disc::to_host(policy, a) == seq);
+  }
+}
+
+TEMPLATE_TEST_CASE("reduce and transform_reduce match std::accumulate", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    auto host = random_integers<std::int64_t>(n, n + 1, -(1ll << 40), 1ll << 40);
+    auto dev = disc::to_buffer(policy, host);
+    REQUIRE(disc::reduce(policy, dev, std::int64_t{3})
+            == std::accumulate(host.begin(), host.end(), std::int64_t{3}));
+    const auto lowest = std::numeric_limits<std::int64_t>::lowest();
+    REQUIRE(disc::reduce(policy, dev, lowest, disc::maximum{})
+            == (n == 0 ? lowest : *std::max_element(host.begin(), host.end())));
+    auto sum_sq = disc::transform_reduce(
+        policy, n, [] DISC_HD(std::size_t i) { return static_cast<std::uint64_t>(i * i); },
+        std::uint64_t{0});
+    std::uint64_t want = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      want += i * i;
+    REQUIRE(sum_sq == want);
+  }
+}
+
+TEMPLATE_TEST_CASE("inclusive and exclusive scans match std", "[core]", DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    auto host = random_integers<std::uint32_t>(n, 7 * n, 0, 1000);
+    auto in = disc::to_buffer(policy, host);
+    disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> out(policy, n);
+    std::vector<std::uint32_t> want(n);
+
+    disc::inclusive_scan(policy, in, out);
+    std::inclusive_scan(host.begin(), host.end(), want.begin());
+    REQUIRE(disc::to_host(policy, out) == want);
+
+    disc::exclusive_scan(policy, in, out, std::uint32_t{9});
+    std::exclusive_scan(host.begin(), host.end(), want.begin(), std::uint32_t{9});
+    REQUIRE(disc::to_host(policy, out) == want);
+
+    disc::inclusive_scan(policy, in, in, disc::maximum{});  // in place
+    std::inclusive_scan(host.begin(), host.end(), want.begin(),
+                        [](auto a, auto b) { return std::max(a, b); });
+    REQUIRE(disc::to_host(policy, in) == want);
+  }
+}
+
+TEMPLATE_TEST_CASE("sort and stable sort_by_key match std::stable_sort", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  auto sizes = adversarial_sizes();
+  sizes.push_back(10'000'000);
+  for (std::size_t n : sizes) {
+    CAPTURE(n);
+    // Few distinct keys, so stability is exercised; the range's extremes are always present.
+    auto keys = random_integers<std::uint64_t>(n, n, 0, n / 8 + 1);
+    if (n > 2) {
+      keys[0] = std::numeric_limits<std::uint64_t>::max();
+      keys[n / 2] = 0;
+    }
+    std::vector<std::uint32_t> values(n);
+    std::iota(values.begin(), values.end(), 0u);
+    auto k = disc::to_buffer(policy, keys);
+    auto v = disc::to_buffer(policy, values);
+    disc::sort_by_key(policy, k, v);
+
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(n);
+    for (std::size_t i = 0; i < n; ++i)
+      pairs[i] = {keys[i], values[i]};
+    std::stable_sort(pairs.begin(), pairs.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    auto got_k = disc::to_host(policy, k);
+    auto got_v = disc::to_host(policy, v);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (got_k[i] != pairs[i].first || got_v[i] != pairs[i].second) {
+        FAIL("mismatch at " << i);
+      }
+    }
+
+    auto k2 = disc::to_buffer(policy, keys);
+    disc::sort(policy, k2);
+    std::sort(keys.begin(), keys.end());
+    REQUIRE(disc::to_host(policy, k2) == keys);
+  }
+}
+
+TEMPLATE_TEST_CASE("sort orders floats with infinities and a custom comparator", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> host = {3.5f, -inf, 0.0f, inf, -1e-30f, 1e30f, -2.0f, 3.5f, 1e-45f};
+  auto dev = disc::to_buffer(policy, host);
+  disc::sort(policy, dev);
+  auto want = host;
+  std::sort(want.begin(), want.end());
+  REQUIRE(disc::to_host(policy, dev) == want);
+
+  disc::sort(policy, dev, descending{});
+  std::sort(want.begin(), want.end(), std::greater<>{});
+  REQUIRE(disc::to_host(policy, dev) == want);
+}
+
+TEMPLATE_TEST_CASE("reduce_by_key, unique and unique_by_key match serial code", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    auto keys = random_integers<std::uint64_t>(n, 3 * n + 1, 0, 5);
+    std::sort(keys.begin(), keys.end());  // long runs, and some keys absent
+    auto values = random_integers<std::int32_t>(n, n, -100, 100);
+    std::vector<std::uint64_t> want_k;
+    std::vector<std::int32_t> want_v;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == 0 || keys[i] != keys[i - 1]) {
+        want_k.push_back(keys[i]);
+        want_v.push_back(0);
+      }
+      want_v.back() += values[i];
+    }
+    auto k = disc::to_buffer(policy, keys);
+    auto v = disc::to_buffer(policy, values);
+    disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> ko(policy, n);
+    disc::buffer<std::int32_t, disc::memory_space_t<TestType>> vo(policy, n);
+    std::size_t runs = disc::reduce_by_key(policy, k, v, ko, vo);
+    REQUIRE(runs == want_k.size());
+    auto got_k = disc::to_host(policy, ko);
+    auto got_v = disc::to_host(policy, vo);
+    got_k.resize(runs);
+    got_v.resize(runs);
+    REQUIRE(got_k == want_k);
+    REQUIRE(got_v == want_v);
+
+    // unique_by_key keeps the first value of each run.
+    std::vector<std::int32_t> first_v;
+    for (std::size_t i = 0; i < n; ++i)
+      if (i == 0 || keys[i] != keys[i - 1]) first_v.push_back(values[i]);
+    std::size_t m = disc::unique_by_key(policy, k, v);
+    REQUIRE(m == want_k.size());
+    auto uk = disc::to_host(policy, k);
+    auto uv = disc::to_host(policy, v);
+    REQUIRE(std::vector<std::uint64_t>(uk.begin(), uk.begin() + m) == want_k);
+    REQUIRE(std::vector<std::int32_t>(uv.begin(), uv.begin() + m) == first_v);
+
+    auto k2 = disc::to_buffer(policy, keys);
+    REQUIRE(disc::unique(policy, k2) == want_k.size());
+  }
+}
+
+TEMPLATE_TEST_CASE("copy_if, select_indices and count_if keep order", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    auto host = random_integers<std::uint64_t>(n, n + 5, 0, 1u << 30);
+    auto in = disc::to_buffer(policy, host);
+    disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> out(policy, n);
+    std::vector<std::uint64_t> want;
+    std::copy_if(host.begin(), host.end(), std::back_inserter(want), is_odd{});
+    std::size_t m = disc::copy_if(policy, in, out, is_odd{});
+    REQUIRE(m == want.size());
+    auto got = disc::to_host(policy, out);
+    REQUIRE(std::vector<std::uint64_t>(got.begin(), got.begin() + m) == want);
+    REQUIRE(disc::count_if(policy, in, is_odd{}) == want.size());
+
+    // Stencil form: keep in[i] where stencil[i] is odd, with in = 0..n-1.
+    std::vector<std::uint64_t> idx(n);
+    std::iota(idx.begin(), idx.end(), 0);
+    auto iv = disc::to_buffer(policy, idx);
+    m = disc::copy_if(policy, iv, in, out, is_odd{});
+    std::vector<std::uint64_t> want_idx;
+    for (std::size_t i = 0; i < n; ++i)
+      if (host[i] & 1u) want_idx.push_back(i);
+    REQUIRE(m == want_idx.size());
+    got = disc::to_host(policy, out);
+    REQUIRE(std::vector<std::uint64_t>(got.begin(), got.begin() + m) == want_idx);
+
+    disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> sel(policy, n);
+    auto inv = in.view();
+    m = disc::select_indices(policy, n, sel,
+                             [=] DISC_HD(std::uint32_t i) { return (inv[i] & 1u) != 0; });
+    REQUIRE(m == want_idx.size());
+    auto got_sel = disc::to_host(policy, sel);
+    for (std::size_t i = 0; i < m; ++i)
+      REQUIRE(got_sel[i] == want_idx[i]);
+  }
+}
+
+TEMPLATE_TEST_CASE("gather, scatter and binary searches match serial code", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    std::vector<std::uint32_t> perm(n);
+    std::iota(perm.begin(), perm.end(), 0u);
+    std::shuffle(perm.begin(), perm.end(), std::mt19937_64(n));
+    auto data = random_integers<std::int64_t>(n, n * 11, -5, 5);
+    auto p = disc::to_buffer(policy, perm);
+    auto d = disc::to_buffer(policy, data);
+    disc::buffer<std::int64_t, disc::memory_space_t<TestType>> out(policy, n);
+
+    disc::gather(policy, p, d, out);
+    auto got = disc::to_host(policy, out);
+    for (std::size_t i = 0; i < n; ++i)
+      REQUIRE(got[i] == data[perm[i]]);
+    disc::scatter(policy, d, p, out);
+    got = disc::to_host(policy, out);
+    for (std::size_t i = 0; i < n; ++i)
+      REQUIRE(got[perm[i]] == data[i]);
+
+    std::sort(data.begin(), data.end());
+    auto sorted = disc::to_buffer(policy, data);
+    std::vector<std::int64_t> queries = {-6, -5, 0, 3, 5, 6};
+    auto q = disc::to_buffer(policy, queries);
+    disc::buffer<std::size_t, disc::memory_space_t<TestType>> pos(policy, queries.size());
+    disc::lower_bound(policy, sorted, q, pos);
+    auto lb = disc::to_host(policy, pos);
+    disc::upper_bound(policy, sorted, q, pos);
+    auto ub = disc::to_host(policy, pos);
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      REQUIRE(
+          lb[i]
+          == std::size_t(std::lower_bound(data.begin(), data.end(), queries[i]) - data.begin()));
+      REQUIRE(
+          ub[i]
+          == std::size_t(std::upper_bound(data.begin(), data.end(), queries[i]) - data.begin()));
+    }
+  }
+}
+
+TEMPLATE_TEST_CASE("primitives reject mismatched sizes with a disc::error", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  disc::buffer<int, disc::memory_space_t<TestType>> a(policy, 4), b(policy, 3);
+  disc_test::require_disc_error([&] { disc::transform(policy, a, b, negate{}); },
+                                "disc::transform: in has 4 elements but out has 3");
+  disc_test::require_disc_error([&] { disc::sort_by_key(policy, a, b); }, "disc::sort_by_key");
+  disc_test::require_disc_error([&] { disc::copy_if(policy, a, b, is_odd{}); },
+                                "out holds 3 elements but the call may write 4");
+  disc_test::require_disc_error([&] { disc::reduce_by_key(policy, a, a, b, a); },
+                                "disc::reduce_by_key: keys_out");
+}

@@ -11,6 +11,9 @@ set(DISC_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data")
 # one binary runs both backends and compares them. CUDA binaries carry the ctest label `cuda`.
 function(disc_test_module module)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
   add_executable(disc_test_${module} ${sources})
   target_link_libraries(disc_test_${module} PRIVATE disc::disc disc_catch_main disc_warnings)
   target_compile_definitions(disc_test_${module} PRIVATE DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}")
@@ -32,7 +35,9 @@ function(disc_test_module module)
   endif()
 endfunction()
 
-disc_test_module(core)
+foreach(module IN ITEMS core voxel io spatial geometry cluster features map eval sim)
+  disc_test_module(${module})
+endforeach()
 
 # The package is usable both ways: installed + find_package, and add_subdirectory.
 foreach(mode IN ITEMS package subdirectory)

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <disc/core/algorithm.hpp>
+#include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/config.hpp>
 #include <disc/core/copy.hpp>

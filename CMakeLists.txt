@@ -41,6 +41,16 @@ target_compile_options(disc INTERFACE
   $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xcompiler=-fopenmp>
   $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<NOT:$<BOOL:$<TARGET_PROPERTY:CUDA_STANDARD>>>>:-std=c++20>)
 
+# disc::disc_cuda: disc plus the CUDA libraries its CUDA backend calls (cuBLAS for the feature
+# GEMMs); link it from programs compiled with nvcc.
+set(_disc_export_targets disc)
+if(DISC_ENABLE_CUDA)
+  add_library(disc_cuda INTERFACE)
+  add_library(disc::disc_cuda ALIAS disc_cuda)
+  target_link_libraries(disc_cuda INTERFACE disc CUDA::cudart CUDA::cublas)
+  list(APPEND _disc_export_targets disc_cuda)
+endif()
+
 # Warnings are errors in disc's own tests, benchmarks and examples (never imposed on users).
 add_library(disc_warnings INTERFACE)
 target_compile_options(disc_warnings INTERFACE
@@ -61,7 +71,7 @@ endif()
 
 # Package: find_package(disc CONFIG REQUIRED) then target_link_libraries(app PRIVATE disc::disc).
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS disc EXPORT disc-targets)
+install(TARGETS ${_disc_export_targets} EXPORT disc-targets)
 set(DISC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/disc)
 install(EXPORT disc-targets NAMESPACE disc:: DESTINATION ${DISC_CMAKE_DIR})
 configure_package_config_file(cmake/disc-config.cmake.in

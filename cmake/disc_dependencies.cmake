@@ -3,6 +3,10 @@
 include(CMakeFindDependencyMacro)
 find_dependency(Eigen3 3.3 NO_MODULE)
 find_dependency(OpenMP COMPONENTS CXX)
+# Programs linked by nvcc also get cuBLAS (the GEMMs of the feature ranking).
+if(CMAKE_CUDA_COMPILER)
+  find_dependency(CUDAToolkit)
+endif()
 
 # CCCL: the CUDA toolkit's copy (include/cccl since CUDA 13) is preferred, so host and CUDA
 # translation units of one program see the same Thrust; Debian's libthrust-dev serves a machine

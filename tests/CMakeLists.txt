@@ -27,7 +27,7 @@ function(disc_test_module module)
     set(unity ${CMAKE_CURRENT_BINARY_DIR}/${module}_cuda.cu)
     file(CONFIGURE OUTPUT ${unity} CONTENT "${unity_source}")
     add_executable(disc_test_${module}_cuda ${unity})
-    target_link_libraries(disc_test_${module}_cuda PRIVATE disc::disc disc_catch_main disc_warnings)
+    target_link_libraries(disc_test_${module}_cuda PRIVATE disc::disc_cuda disc_catch_main disc_warnings)
     target_compile_definitions(disc_test_${module}_cuda PRIVATE
                                DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}")
     add_test(NAME ${module}_cuda COMMAND disc_test_${module}_cuda)

@@ -12,4 +12,5 @@
 #include <disc/core/memory_resource.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
+#include <disc/core/vec.hpp>
 #include <disc/core/view.hpp>

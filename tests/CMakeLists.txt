@@ -35,7 +35,7 @@ function(disc_test_module module)
   endif()
 endfunction()
 
-foreach(module IN ITEMS core voxel io spatial geometry cluster features map eval sim)
+foreach(module IN ITEMS core hash voxel io spatial geometry cluster features map eval sim)
   disc_test_module(${module})
 endforeach()
 

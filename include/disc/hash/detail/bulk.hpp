@@ -1,0 +1,72 @@
+// The parallel loops behind hash_map's bulk calls. They are free functions because nvcc accepts
+// extended (__host__ __device__) lambdas only inside functions that are not private members.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/functional.hpp>
+#include <disc/core/numeric.hpp>
+#include <disc/hash/hash_map_ref.hpp>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace disc::detail {
+
+/// The index of the first key equal to a reserved sentinel, or ~0 when there is none.
+template <class P, class K, class V>
+std::size_t first_reserved_key(const P& policy, view<const K> keys, hash_map_sentinels<K, V> s) {
+  return transform_reduce(
+      policy, keys.size(),
+      [=] DISC_HD(std::size_t i) { return s.is_reserved(keys[i]) ? i : ~std::size_t(0); },
+      ~std::size_t(0), minimum{});
+}
+
+/// Runs op(ref, i) for i in [0, n) and returns how many reported `inserted`. The count comes
+/// from the reduction rather than a contended atomic; both backends' reductions evaluate each
+/// element exactly once, which the side effect relies on.
+template <class P, class Ref, class Op>
+std::size_t count_inserted(const P& policy, Ref r, std::size_t n, Op op) {
+  return transform_reduce(
+      policy, n,
+      [=] DISC_HD(std::size_t i) -> std::size_t {
+        return op(r, i) == insert_status::inserted ? 1 : 0;
+      },
+      std::size_t{0});
+}
+
+/// Inserts every live entry of `from` into `to` (distinct keys, so no merging is needed).
+template <class P, class Ref>
+void reinsert_all(const P& policy, Ref from, Ref to) {
+  for_each_index(policy, from.capacity(), [=] DISC_HD(std::size_t i) {
+    if (from.is_live(i)) to.insert_uncounted(from.slot(i).key, from.slot(i).value);
+  });
+}
+
+/// counters[0] += size_delta, counters[1] += tombstone_delta, on the policy's side.
+template <class P>
+void add_to_counters(const P& policy, view<std::uint64_t> c, std::int64_t size_delta,
+                     std::int64_t tombstone_delta) {
+  for_each_index(policy, 1, [=] DISC_HD(std::size_t) {
+    c[0] += static_cast<std::uint64_t>(size_delta);
+    c[1] += static_cast<std::uint64_t>(tombstone_delta);
+  });
+}
+
+/// Writes the slot indices of live entries to `where` (ascending) and returns how many.
+template <class P, class Ref>
+std::size_t live_slots(const P& policy, Ref r, view<std::uint64_t> where) {
+  return select_indices(policy, r.capacity(), where,
+                        [=] DISC_HD(std::uint64_t i) { return r.is_live(i); });
+}
+
+/// keys[i], values[i] = the entry in slot where[i].
+template <class P, class Ref, class K, class V>
+void gather_entries(const P& policy, Ref r, view<const std::uint64_t> where, view<K> keys,
+                    view<V> values) {
+  for_each_index(policy, keys.size(), [=] DISC_HD(std::size_t i) {
+    keys[i] = r.slot(where[i]).key;
+    values[i] = r.slot(where[i]).value;
+  });
+}
+
+}  // namespace disc::detail

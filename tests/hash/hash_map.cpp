@@ -272,12 +272,15 @@ TEMPLATE_TEST_CASE("index mode assigns dense indices that survive growth", "[has
   std::vector<std::uint64_t> more(500'000);
   std::iota(more.begin(), more.end(), 100'000);
   REQUIRE(map.insert_index(policy, more, disc::view<std::uint32_t>()) == more.size());
-  check_find(policy, map,
-             [&] {
-               auto all = index_of;
-               return all;
-             }(),
-             {});
+  std::vector<std::uint64_t> old_keys;
+  for (auto& [k, i] : index_of)
+    old_keys.push_back(k);
+  disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> now(policy, old_keys.size());
+  map.find(policy, disc::to_buffer(policy, old_keys), now);
+  auto now_host = disc::to_host(policy, now);
+  for (std::size_t i = 0; i < old_keys.size(); ++i)
+    REQUIRE(now_host[i] == index_of[old_keys[i]]);
+  REQUIRE(map.size(policy) == distinct.size() + more.size());
   REQUIRE(map.index_count(policy) == distinct.size() + more.size());
 }
 

@@ -34,7 +34,7 @@ DISC_HD inline bits_t<T> to_bits(const T& x) {
 template <class T>
 DISC_HD inline T from_bits(bits_t<T> b) {
   T x;
-  std::memcpy(&x, &b, sizeof(T));
+  std::memcpy(static_cast<void*>(&x), &b, sizeof(T));  // T may have member initialisers
   return x;
 }
 template <class T>

@@ -158,7 +158,8 @@ class hash_map_ref {
       slot_type& s = slots_[p.position];
       K k = settled_key(s);
       if (detail::bit_equal(k, key)) {
-        disc::atomic_thread_fence(memory_order_acquire);  // pairs with the writer's release of the key
+        disc::atomic_thread_fence(
+            memory_order_acquire);  // pairs with the writer's release of the key
         return &s;
       }
       if (detail::bit_equal(k, sentinels_.empty_key)) return nullptr;

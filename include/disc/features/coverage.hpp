@@ -1,0 +1,145 @@
+// Exact coverage of grid patches by the instance masks of a frame, in one pass over the pixels.
+//
+// Every pixel adds one to the (mask, patch) counter of each mask that contains it; counters are
+// dense (masks x patches 32-bit integers, e.g. 50 x 4096 = 800 KB), incremented with integer
+// atomics, so the result is deterministic and needs no sort. The nonzero counters are then
+// compacted, in (mask, patch) order, into a CSR list per mask. Work is O(pixels + masks *
+// patches), never masks x patches x pixels.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/atomic.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/sort.hpp>
+#include <disc/features/patch_grid.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <string>
+
+namespace disc {
+
+/// The instance masks of one H x W frame, in the memory of the policy that reads them: an
+/// instance label image and/or a stack of binary masks. A pixel with label k > 0 belongs to mask
+/// k - 1 only (the label image has priority); a pixel with label 0, or every pixel when `labels`
+/// is empty, belongs to each binary mask whose byte there is nonzero.
+struct mask_set {
+  view<const std::int32_t> labels;  ///< H * W labels in [0, count], or empty
+  view<const std::uint8_t> binary;  ///< count * H * W bytes (mask-major), or empty
+  std::uint32_t count = 0;          ///< N, the number of masks
+  std::uint32_t rows = 0;           ///< H
+  std::uint32_t cols = 0;           ///< W
+
+  [[nodiscard]] std::size_t pixel_count() const { return std::size_t{rows} * cols; }
+};
+
+/// The patches each mask touches, as CSR over masks: the entries of mask k are
+/// [offsets[k], offsets[k+1]), ascending by patch; entry e says that `pixels[e]` pixels of patch
+/// `patch[e]` lie inside the mask, i.e. a fraction `coverage[e]` of that patch's pixels.
+template <memory_space M>
+struct mask_coverage {
+  buffer<std::uint32_t, M> offsets;  ///< count + 1 values
+  buffer<std::uint32_t, M> patch;    ///< row-major patch index per entry
+  buffer<std::uint32_t, M> pixels;   ///< mask pixels inside the patch per entry
+  buffer<float, M> coverage;         ///< pixels / the patch's pixel count, in (0, 1]
+  std::uint32_t count = 0;           ///< masks
+  std::size_t entries = 0;           ///< valid entries (the buffers may be longer)
+};
+
+namespace detail {
+
+template <execution_policy P>
+void validate_masks(const P& policy, const mask_set& masks, std::string_view where) {
+  const std::size_t hw = masks.pixel_count();
+  require(masks.labels.empty() || masks.labels.size() == hw, where,
+          "labels has " + std::to_string(masks.labels.size()) + " values but the frame has "
+              + std::to_string(masks.rows) + " x " + std::to_string(masks.cols) + " pixels");
+  require(masks.binary.empty() || masks.binary.size() == hw * masks.count, where,
+          "binary has " + std::to_string(masks.binary.size()) + " bytes but "
+              + std::to_string(masks.count) + " masks of " + std::to_string(hw)
+              + " pixels were expected");
+  require(masks.count == 0 || !masks.labels.empty() || !masks.binary.empty(), where,
+          std::to_string(masks.count) + " masks but neither labels nor binary masks");
+  if (masks.labels.empty()) return;
+  const auto n = static_cast<std::int32_t>(masks.count);
+  const std::size_t bad =
+      count_if(policy, masks.labels, [=] DISC_HD(std::int32_t l) { return l < 0 || l > n; });
+  require(bad == 0, where,
+          std::to_string(bad) + " labels lie outside [0, " + std::to_string(n) + "]");
+}
+
+}  // namespace detail
+
+/// The exact coverage of `layout`'s patches by every mask of `masks`. The frame must have the
+/// layout's image size. Throws `disc::error` ("disc::mask_coverage: ...") on mismatched sizes,
+/// labels outside [0, count], masks x patches >= 2^32, or allocation failure. Blocks.
+template <execution_policy P>
+mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, const patch_layout& layout,
+                                                  const mask_set& masks) {
+  constexpr const char* where = "disc::mask_coverage";
+  using M = memory_space_t<P>;
+  require(masks.rows == layout.image_rows && masks.cols == layout.image_cols, where,
+          "masks are " + std::to_string(masks.rows) + " x " + std::to_string(masks.cols)
+              + " but the grid covers " + std::to_string(layout.image_rows) + " x "
+              + std::to_string(layout.image_cols) + " pixels");
+  require(layout.patch_count() > 0, where, "the grid has no patches");
+  detail::validate_masks(policy, masks, where);
+  const std::size_t patches = layout.patch_count();
+  const std::size_t slots = patches * masks.count;
+  require(slots < std::numeric_limits<std::uint32_t>::max(), where,
+          "masks x patches must be < 2^32");
+
+  mask_coverage<M> out;
+  out.count = masks.count;
+  out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1);
+  fill(policy, out.offsets, std::uint32_t{0});
+  if (slots == 0) return out;
+
+  buffer<std::uint32_t, M> counts(policy, slots);
+  fill(policy, counts, std::uint32_t{0});
+  auto cv = counts.view();
+  const auto labels = masks.labels;
+  const auto binary = masks.binary;
+  const std::size_t hw = masks.pixel_count();
+  if (!labels.empty()) {
+    for_each_index(policy, hw, [=] DISC_HD(std::size_t p) {
+      const std::int32_t l = labels[p];
+      if (l > 0)
+        atomic_fetch_add(cv[(std::size_t(l) - 1) * patches + layout.patch_of_pixel(p)], 1u);
+    });
+  }
+  if (!binary.empty()) {
+    for_each_index(policy, binary.size(), [=] DISC_HD(std::size_t e) {
+      const std::size_t p = e % hw;
+      if (binary[e] != 0 && (labels.empty() || labels[p] == 0))
+        atomic_fetch_add(cv[(e / hw) * patches + layout.patch_of_pixel(p)], 1u);
+    });
+  }
+
+  buffer<std::uint32_t, M> keys(policy, slots);
+  const auto ccv = view<const std::uint32_t>(cv);
+  out.entries =
+      select_indices(policy, slots, keys, [=] DISC_HD(std::uint32_t s) { return ccv[s] != 0; });
+  auto kv = keys.view().first(out.entries);
+  // offsets[k] = the first entry whose key is >= k * patches.
+  buffer<std::uint32_t, M> starts(policy, std::size_t{masks.count} + 1);
+  sequence(policy, starts, std::uint32_t{0}, static_cast<std::uint32_t>(patches));
+  lower_bound(policy, kv, starts, out.offsets);
+
+  out.patch = buffer<std::uint32_t, M>(policy, out.entries);
+  out.pixels = buffer<std::uint32_t, M>(policy, out.entries);
+  out.coverage = buffer<float, M>(policy, out.entries);
+  auto pv = out.patch.view();
+  auto nv = out.pixels.view();
+  auto fv = out.coverage.view();
+  for_each_index(policy, out.entries, [=] DISC_HD(std::size_t e) {
+    const std::uint32_t q = kv[e] % static_cast<std::uint32_t>(patches);
+    pv[e] = q;
+    nv[e] = ccv[kv[e]];
+    fv[e] = static_cast<float>(nv[e]) / static_cast<float>(layout.patch_pixels(q));
+  });
+  return out;
+}
+
+}  // namespace disc

@@ -1,0 +1,76 @@
+// The distinctiveness map D of a patch grid (DISC paper, eq. 1):
+//   D_ij = ||f_ij - mean f|| / (mean_ij ||f_ij - mean f|| + eps),
+// large on patches that stand out from the frame's average (texture, object parts) and small on
+// homogeneous background, so that mask pooling is not dominated by flat surfaces.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/detail/checks.hpp>
+#include <disc/core/numeric.hpp>
+#include <disc/features/patch_grid.hpp>
+
+#include <cmath>
+#include <cstddef>
+
+namespace disc {
+
+/// Constants of the distinctiveness map.
+struct distinctiveness_config {
+  /// Keeps D finite on a constant grid (where every residual is 0 and D is 0 everywhere).
+  float epsilon = 1e-6f;
+};
+
+namespace detail {
+/// mean[c] = average over patches of f[p][c]; one thread per channel, so threads of a warp read
+/// neighbouring channels of one patch (coalesced).
+template <execution_policy P, feature_scalar T>
+void channel_means(const P& policy, view<const T> f, std::size_t patches, view<float> mean) {
+  const std::size_t channels = mean.size();
+  for_each_index(policy, channels, [=] DISC_HD(std::size_t c) {
+    float sum = 0.0f;
+    for (std::size_t p = 0; p < patches; ++p)
+      sum += to_float(f[p * channels + c]);
+    mean[c] = sum / static_cast<float>(patches);
+  });
+}
+}  // namespace detail
+
+/// Writes D (rows * cols floats, row-major like the grid) to `out`, which must be in the policy's
+/// memory space. Throws `disc::error` ("disc::distinctiveness: ...") when the grid is invalid (see
+/// `validate`), when out.size() != rows * cols, or when epsilon is negative or not finite. Blocks.
+template <execution_policy P, feature_scalar T, viewable Out>
+void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
+                     const distinctiveness_config& config = {}) {
+  constexpr const char* where = "disc::distinctiveness";
+  auto out = as_view(out_arg);
+  validate(policy, grid, where);
+  require(config.epsilon >= 0.0f && std::isfinite(config.epsilon), where,
+          "epsilon must be finite and >= 0");
+  const std::size_t patches = grid.patch_count();
+  const std::size_t channels = grid.channels;
+  detail::require_equal_sizes(out.size(), patches, where, "out", "the grid's patches");
+
+  buffer<float, memory_space_t<P>> mean(policy, channels);
+  detail::channel_means(policy, grid.features, patches, mean.view());
+  auto f = grid.features;
+  auto m = view<const float>(mean.view());
+  for_each_index(policy, patches, [=] DISC_HD(std::size_t p) {
+    float sq = 0.0f;
+    for (std::size_t c = 0; c < channels; ++c) {
+      const float r = to_float(f[p * channels + c]) - m[c];
+      sq += r * r;
+    }
+    out[p] = sqrtf(sq);
+  });
+  const float total = reduce(policy, out, 0.0f);
+  const float scale = 1.0f / (total / static_cast<float>(patches) + config.epsilon);
+  if (!(scale < INFINITY)) {
+    // A constant grid with epsilon = 0: every residual is 0, so D is 0, not 0/0.
+    fill(policy, out, 0.0f);
+    return;
+  }
+  transform(policy, out, out, [=] DISC_HD(float x) { return x * scale; });
+}
+
+}  // namespace disc

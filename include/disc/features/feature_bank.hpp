@@ -1,0 +1,173 @@
+// disc::feature_bank: one semantic feature per map instance, with its view quality, accumulated
+// quality weight and observation count, fused batch-wise under a fusion rule (fusion.hpp).
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/atomic.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/features/detail/bank_ops.hpp>
+#include <disc/features/detail/fold.hpp>
+#include <disc/features/fusion.hpp>
+#include <disc/features/patch_grid.hpp>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <string>
+
+namespace disc {
+
+/// N x C features of element type T (float or disc::half) in memory space M, contiguous and
+/// row-major (row i is instance i), plus per-instance quality, weight and count. Capacity grows
+/// geometrically, so appends are amortised O(rows appended). Every mutating call either succeeds
+/// or throws `disc::error` and leaves the bank as it was. Move-only.
+template <memory_space M, feature_scalar T = float>
+class feature_bank {
+ public:
+  using value_type = T;
+  using memory_space = M;
+  /// The remap entry of an erased instance.
+  static constexpr std::uint32_t erased = std::numeric_limits<std::uint32_t>::max();
+
+  feature_bank() = default;
+  /// An empty bank of `channels`-dimensional features. Throws `disc::error` when channels == 0.
+  template <policy_for<M> P>
+  feature_bank(const P& policy, std::uint32_t channels)
+      : features_(policy, 0),
+        quality_(policy, 0),
+        weight_(policy, 0),
+        count_(policy, 0),
+        channels_(channels) {
+    require(channels > 0, "disc::feature_bank", "channels must be > 0");
+  }
+
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
+  [[nodiscard]] std::uint32_t channels() const noexcept { return channels_; }
+  /// size() x channels() features; valid until the next mutating call.
+  [[nodiscard]] view<const T> features() const noexcept {
+    return features_.view().first(size_ * channels_);
+  }
+  /// Best view quality absorbed by each instance.
+  [[nodiscard]] view<const float> quality() const noexcept { return quality_.view().first(size_); }
+  /// Sum of the qualities absorbed (the weight of quality_weighted_mean).
+  [[nodiscard]] view<const float> weight() const noexcept { return weight_.view().first(size_); }
+  /// Observations absorbed (1 for a fresh instance; merges add counts).
+  [[nodiscard]] view<const std::uint32_t> counts() const noexcept {
+    return count_.view().first(size_);
+  }
+
+  /// Ensures capacity() >= n. Throws `disc::error` on allocation failure (bank unchanged).
+  template <policy_for<M> P>
+  void reserve(const P& policy, std::size_t n) {
+    if (n <= capacity_) return;
+    features_.resize(policy, n * channels_);
+    quality_.resize(policy, n);
+    weight_.resize(policy, n);
+    count_.resize(policy, n);
+    capacity_ = n;
+  }
+
+  /// Appends n = qualities.size() instances with the rows of `features` (n x C, float or T) and
+  /// quality = weight = qualities[i], count = 1; returns the index of the first. Throws
+  /// `disc::error` ("disc::feature_bank::append: ...") on mismatched sizes, non-finite features,
+  /// or qualities that are negative or not finite. Blocks.
+  template <policy_for<M> P, viewable F, viewable Q>
+  std::size_t append(const P& policy, F&& features_arg, Q&& qualities_arg) {
+    constexpr const char* where = "disc::feature_bank::append";
+    auto f = view<const std::remove_const_t<element_t<F>>>(as_view(features_arg));
+    auto q = view<const float>(as_view(qualities_arg));
+    detail::check_observations(policy, f, q, channels_, where);
+    const std::size_t first = size_, n = q.size();
+    if (size_ + n > capacity_)
+      reserve(policy, std::max({size_ + n, 2 * capacity_, std::size_t{16}}));
+    auto dst = features_.view().subview(first * channels_, n * channels_);
+    transform(policy, f, dst, detail::convert_feature<T>{});
+    copy(policy, q, quality_.view().subview(first, n));
+    copy(policy, q, weight_.view().subview(first, n));
+    fill(policy, count_.view().subview(first, n), std::uint32_t{1});
+    size_ += n;
+    return first;
+  }
+
+  /// Fuses observation i (row i of `observations`, M x C, float or T, with quality
+  /// qualities[i]) into instance targets[i] under `rule`. Many observations may share a target:
+  /// they are folded in their order in the batch, so the result is deterministic and the same on
+  /// both backends. Throws `disc::error` ("disc::feature_bank::fuse: ...") on mismatched sizes,
+  /// targets >= size(), non-finite features or negative/non-finite qualities. Blocks.
+  template <policy_for<M> P, fusion_rule R, viewable Targets, viewable F, viewable Q>
+  void fuse(const P& policy, R rule, Targets&& targets_arg, F&& observations_arg,
+            Q&& qualities_arg) {
+    constexpr const char* where = "disc::feature_bank::fuse";
+    auto targets = view<const std::uint32_t>(as_view(targets_arg));
+    auto f = view<const std::remove_const_t<element_t<F>>>(as_view(observations_arg));
+    auto q = view<const float>(as_view(qualities_arg));
+    detail::check_observations(policy, f, q, channels_, where);
+    detail::require_equal_sizes(targets.size(), q.size(), where, "targets", "qualities");
+    detail::require_in_range(policy, size_, targets, where, "targets");
+    if (targets.empty()) return;
+    auto seg = detail::segment_by_target(policy, targets);
+    using U = std::remove_const_t<element_t<F>>;
+    detail::fold_segments(policy, rule, views(), detail::external_observations<U>{f, q, channels_},
+                          seg);
+  }
+
+  /// Merges instance sources[i] into instance destinations[i] under `rule` (the source acts as
+  /// an observation carrying its quality, weight and count); sources are left in place, so erase
+  /// them afterwards. Merge chains are expressed as successive calls. Throws `disc::error`
+  /// ("disc::feature_bank::merge: ...") on mismatched sizes, indices >= size(), a source listed
+  /// twice, or a destination that is also a source in the same batch. Blocks.
+  template <policy_for<M> P, fusion_rule R, viewable Src, viewable Dst>
+  void merge(const P& policy, R rule, Src&& sources_arg, Dst&& destinations_arg) {
+    constexpr const char* where = "disc::feature_bank::merge";
+    auto src = view<const std::uint32_t>(as_view(sources_arg));
+    auto dst = view<const std::uint32_t>(as_view(destinations_arg));
+    detail::require_equal_sizes(src.size(), dst.size(), where, "sources", "destinations");
+    detail::require_in_range(policy, size_, src, where, "sources");
+    detail::require_in_range(policy, size_, dst, where, "destinations");
+    if (src.empty()) return;
+    buffer<std::uint32_t, M> uses(policy, size_);
+    fill(policy, uses, std::uint32_t{0});
+    auto u = uses.view();
+    const std::size_t clashes = detail::count_merge_clashes(policy, src, dst, u);
+    require(clashes == 0, where,
+            std::to_string(clashes) + " pairs have a source listed twice or a destination that "
+                                      "is also a source");
+    auto seg = detail::segment_by_target(policy, dst);
+    detail::fold_segments(policy, rule, views(), detail::bank_observations<T>{views(), src}, seg);
+  }
+
+  /// Removes the instances listed in `ids` (duplicates allowed) and compacts the rest, keeping
+  /// their order; returns remap (old size() values): the new index of each old instance, or
+  /// `erased`. Throws `disc::error` ("disc::feature_bank::erase: ...") on ids >= size(). Blocks.
+  template <policy_for<M> P, viewable Ids>
+  buffer<std::uint32_t, M> erase(const P& policy, Ids&& ids_arg) {
+    constexpr const char* where = "disc::feature_bank::erase";
+    auto ids = view<const std::uint32_t>(as_view(ids_arg));
+    detail::require_in_range(policy, size_, ids, where, "ids");
+    buffer<std::uint32_t, M> remap(policy, size_);
+    buffer<std::uint32_t, M> keep(policy, size_);
+    const std::size_t n = detail::mark_and_keep(policy, ids, remap.view(), keep.view(), erased);
+    feature_bank next(policy, channels_);
+    next.reserve(policy, n);
+    detail::gather_rows(policy, keep.view().first(n), views(), next.views());
+    detail::write_remap(policy, keep.view().first(n), remap.view());
+    next.size_ = n;
+    *this = std::move(next);
+    return remap;
+  }
+
+ private:
+  detail::bank_views<T> views() {
+    return {features_.view(), quality_.view(), weight_.view(), count_.view(), channels_};
+  }
+
+  buffer<T, M> features_;
+  buffer<float, M> quality_, weight_;
+  buffer<std::uint32_t, M> count_;
+  std::size_t size_ = 0, capacity_ = 0;
+  std::uint32_t channels_ = 0;
+};
+
+}  // namespace disc

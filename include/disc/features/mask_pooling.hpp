@@ -1,0 +1,160 @@
+// Mask pooling of a patch grid: one feature per instance mask, from one pass over the frame.
+//
+// pooled_k = normalize( sum_q cov_kq * D_q * f_q / sum_q cov_kq * D_q )
+// where cov_kq is the exact fraction of patch q inside mask k (see coverage.hpp). Without a
+// distinctiveness map the weights are the coverages alone: the plain coverage-weighted mean used
+// for the DINOv2 tracking descriptor.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/features/coverage.hpp>
+#include <disc/features/patch_grid.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace disc {
+
+/// What happened to one mask during pooling.
+enum class pool_status : std::uint8_t {
+  ok = 0,            ///< pooled and L2-normalised
+  no_pixels = 1,     ///< the mask covers no pixel: feature is all zeros, mean D is 0
+  zero_weight = 2,   ///< D is 0 on every covered patch: fell back to coverage weights
+  zero_feature = 3,  ///< the pooled vector is 0 and cannot be normalised: left all zeros
+};
+
+/// Per-mask pooling results in memory space M (the policy's).
+template <memory_space M>
+struct pooled_masks {
+  buffer<float, M> features;              ///< count x channels, row-major, unit length if ok
+  buffer<std::uint32_t, M> pixels;        ///< |M_k|: pixels in mask k
+  buffer<float, M> mean_distinctiveness;  ///< mean over the mask's pixels of D (0 without D)
+  buffer<pool_status, M> status;          ///< see pool_status
+  std::uint32_t count = 0;                ///< masks
+  std::uint32_t channels = 0;             ///< C
+};
+
+/// Options of pool_masks.
+struct pooling_config {
+  /// L2-normalise pooled features (cosine similarity is what every consumer computes).
+  bool normalize = true;
+};
+
+namespace detail {
+
+// Per mask: |M|, the mean of D over its pixels, and whether D-weighting is possible.
+template <execution_policy P, memory_space M>
+void pool_mask_stats(const P& policy, const mask_coverage<M>& cov, view<const float> d,
+                     pooled_masks<M>& out) {
+  auto off = cov.offsets.view();
+  auto patch = cov.patch.view();
+  auto pix = cov.pixels.view();
+  auto covv = cov.coverage.view();
+  auto pixels = out.pixels.view();
+  auto mean_d = out.mean_distinctiveness.view();
+  auto status = out.status.view();
+  const bool has_d = !d.empty();
+  for_each_index(policy, cov.count, [=] DISC_HD(std::size_t k) {
+    std::uint32_t n = 0;
+    float d_pixels = 0.0f, d_weight = 0.0f;
+    for (std::uint32_t e = off[k]; e < off[k + 1]; ++e) {
+      n += pix[e];
+      if (has_d) {
+        d_pixels += static_cast<float>(pix[e]) * d[patch[e]];
+        d_weight += covv[e] * d[patch[e]];
+      }
+    }
+    pixels[k] = n;
+    mean_d[k] = n > 0 ? d_pixels / static_cast<float>(n) : 0.0f;
+    status[k] = n == 0                          ? pool_status::no_pixels
+                : (has_d && !(d_weight > 0.0f)) ? pool_status::zero_weight
+                                                : pool_status::ok;
+  });
+}
+
+// One thread per (mask, channel): neighbouring threads read neighbouring channels of a patch.
+template <execution_policy P, feature_scalar T, memory_space M>
+void pool_weighted_sums(const P& policy, const mask_coverage<M>& cov, view<const T> f,
+                        std::size_t channels, view<const float> d, pooled_masks<M>& out) {
+  auto off = cov.offsets.view();
+  auto patch = cov.patch.view();
+  auto covv = cov.coverage.view();
+  auto status = out.status.view();
+  auto feat = out.features.view();
+  for_each_index(policy, std::size_t{cov.count} * channels, [=] DISC_HD(std::size_t i) {
+    const std::size_t k = i / channels, c = i % channels;
+    const bool use_d = !d.empty() && status[k] == pool_status::ok;
+    float sum = 0.0f, weight = 0.0f;
+    for (std::uint32_t e = off[k]; e < off[k + 1]; ++e) {
+      const float w = use_d ? covv[e] * d[patch[e]] : covv[e];
+      sum += w * to_float(f[std::size_t{patch[e]} * channels + c]);
+      weight += w;
+    }
+    feat[i] = weight > 0.0f ? sum / weight : 0.0f;
+  });
+}
+
+template <execution_policy P, memory_space M>
+void normalize_pooled(const P& policy, pooled_masks<M>& out) {
+  auto feat = out.features.view();
+  auto status = out.status.view();
+  const std::size_t channels = out.channels;
+  for_each_index(policy, out.count, [=] DISC_HD(std::size_t k) {
+    if (status[k] == pool_status::no_pixels) return;
+    float sq = 0.0f;
+    for (std::size_t c = 0; c < channels; ++c)
+      sq += feat[k * channels + c] * feat[k * channels + c];
+    if (!(sq > 0.0f)) {
+      status[k] = pool_status::zero_feature;
+      return;
+    }
+    const float inv = 1.0f / sqrtf(sq);
+    for (std::size_t c = 0; c < channels; ++c)
+      feat[k * channels + c] *= inv;
+  });
+}
+
+}  // namespace detail
+
+/// Pools `grid` over precomputed coverage: D-weighted when `d` (rows * cols values, e.g. from
+/// disc::distinctiveness) is given, coverage-weighted when `d` is empty. All views in the policy's
+/// memory. Throws `disc::error` ("disc::pool_masks: ...") on an invalid grid, a `d` of the wrong
+/// size, or coverage computed for a different grid. Blocks.
+template <execution_policy P, feature_scalar T>
+pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>& grid,
+                                           const mask_coverage<memory_space_t<P>>& cov,
+                                           view<const float> d = {},
+                                           const pooling_config& config = {}) {
+  constexpr const char* where = "disc::pool_masks";
+  validate(policy, grid, where);
+  require(d.empty() || d.size() == grid.patch_count(), where,
+          "d has " + std::to_string(d.size()) + " values but the grid has "
+              + std::to_string(grid.patch_count()) + " patches");
+  require(cov.offsets.size() == std::size_t{cov.count} + 1, where, "coverage has no offsets");
+  using M = memory_space_t<P>;
+  pooled_masks<M> out;
+  out.count = cov.count;
+  out.channels = grid.channels;
+  out.features = buffer<float, M>(policy, std::size_t{cov.count} * grid.channels);
+  out.pixels = buffer<std::uint32_t, M>(policy, cov.count);
+  out.mean_distinctiveness = buffer<float, M>(policy, cov.count);
+  out.status = buffer<pool_status, M>(policy, cov.count);
+  if (cov.count == 0) return out;
+  detail::pool_mask_stats(policy, cov, d, out);
+  detail::pool_weighted_sums(policy, cov, grid.features, grid.channels, d, out);
+  if (config.normalize) detail::normalize_pooled(policy, out);
+  return out;
+}
+
+/// Coverage and pooling in one call: `compute_coverage(policy, grid.layout(), masks)` then
+/// `pool_masks`. Errors as theirs ("disc::mask_coverage: ..." for mask problems).
+template <execution_policy P, feature_scalar T>
+pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>& grid,
+                                           const mask_set& masks, view<const float> d = {},
+                                           const pooling_config& config = {}) {
+  return pool_masks(policy, grid, compute_coverage(policy, grid.layout(), masks), d, config);
+}
+
+}  // namespace disc

@@ -1,0 +1,128 @@
+// View quality of a frame's observations (DISC paper): Q = S_geo * S_sem * S_dist with
+//   S_geo  = S_size * S_angle,
+//   S_size = min(lambda * |M| / (H * W), size_cap)            (plateau against camera-at-wall),
+//   S_angle = mean over the segment's voxels of max(0, -r_v . n_v),
+//   S_sem  = clamp(ReLU(cos(pooled feature, global embedding)), 0, 1),
+//   S_dist = dist_offset + dist_scale * mean of D inside the mask.
+// Every factor is returned so that callers can log why an observation won or lost.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/numeric.hpp>
+#include <disc/features/mask_pooling.hpp>
+#include <disc/features/patch_grid.hpp>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace disc {
+
+/// The constants of Q; the defaults are the paper's.
+struct view_quality_config {
+  float size_lambda = 3.3f;  ///< lambda of S_size
+  float size_cap = 1.0f;     ///< the plateau of S_size
+  float dist_offset = 0.5f;  ///< S_dist = dist_offset + dist_scale * mean D
+  float dist_scale = 0.5f;
+  float angle_without_voxels = 1.0f;  ///< S_angle of a segment with no voxels (or no geometry)
+};
+
+/// The factors of one observation's quality; all 0 for a mask without pixels.
+struct quality_factors {
+  float size = 0, angle = 0, geo = 0, sem = 0, dist = 0;
+  float quality = 0;  ///< geo * sem * dist
+};
+
+/// Per-segment voxel geometry, CSR over the frame's masks, in the policy's memory: the voxels of
+/// segment k are [offsets[k], offsets[k+1]); voxel v has viewing ray rays[3v..3v+2] (camera to
+/// voxel) and normal normals[3v..3v+2]. Neither needs unit length (both are normalised; a zero
+/// vector contributes 0). All views empty: S_angle = angle_without_voxels for every segment.
+struct segment_geometry {
+  view<const std::uint32_t> offsets;  ///< count + 1 values, nondecreasing, last = voxels
+  view<const float> rays;             ///< 3 * voxels
+  view<const float> normals;          ///< 3 * voxels
+};
+
+namespace detail {
+DISC_HD inline float facing(const float* r, const float* n) {
+  const float rn = sqrtf(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  const float nn = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (!(rn > 0.0f) || !(nn > 0.0f)) return 0.0f;
+  const float c = -(r[0] * n[0] + r[1] * n[1] + r[2] * n[2]) / (rn * nn);
+  return c > 0.0f ? c : 0.0f;
+}
+
+inline void validate_geometry(const segment_geometry& g, std::uint32_t count, const char* where) {
+  if (g.offsets.empty() && g.rays.empty() && g.normals.empty()) return;
+  require(g.offsets.size() == std::size_t{count} + 1, where,
+          "geometry offsets has " + std::to_string(g.offsets.size()) + " values but "
+              + std::to_string(count) + " masks need " + std::to_string(count + 1));
+  require(g.rays.size() == g.normals.size() && g.rays.size() % 3 == 0, where,
+          "geometry rays (" + std::to_string(g.rays.size()) + ") and normals ("
+              + std::to_string(g.normals.size()) + ") must be equal multiples of 3");
+}
+}  // namespace detail
+
+/// The quality factors of every mask of `pooled` (pooled from `grid` with its distinctiveness
+/// map), against `grid.global_embedding`. `geometry.offsets` must be nondecreasing and end at
+/// rays.size() / 3 (the offsets are not scanned). Throws `disc::error` ("disc::view_quality:
+/// ...") on an invalid grid or global embedding (wrong size, non-finite or zero), pooled
+/// features of another channel count, or inconsistent geometry sizes. Blocks.
+template <execution_policy P, feature_scalar T>
+buffer<quality_factors, memory_space_t<P>> view_quality(
+    const P& policy, const patch_grid<T>& grid, const pooled_masks<memory_space_t<P>>& pooled,
+    const segment_geometry& geometry = {}, const view_quality_config& config = {}) {
+  constexpr const char* where = "disc::view_quality";
+  validate(policy, grid, where, /*need_global=*/true);
+  require(pooled.channels == grid.channels, where,
+          "pooled features have " + std::to_string(pooled.channels) + " channels but the grid "
+              + std::to_string(grid.channels));
+  detail::validate_geometry(geometry, pooled.count, where);
+  const auto g = grid.global_embedding;
+  const float g_sq = transform_reduce(
+      policy, g.size(), [=] DISC_HD(std::size_t c) { return to_float(g[c]) * to_float(g[c]); },
+      0.0f);
+  require(g_sq > 0.0f, where, "global_embedding has zero length");
+
+  buffer<quality_factors, memory_space_t<P>> out(policy, pooled.count);
+  auto q = out.view();
+  auto feat = pooled.features.view();
+  auto pixels = pooled.pixels.view();
+  auto mean_d = pooled.mean_distinctiveness.view();
+  const std::size_t channels = grid.channels;
+  const float g_norm = std::sqrt(g_sq);
+  const float frame = static_cast<float>(grid.layout().pixel_count());
+  const auto geo = geometry;
+  const bool has_geometry = !geometry.offsets.empty();
+  const auto cfg = config;
+  for_each_index(policy, pooled.count, [=] DISC_HD(std::size_t k) {
+    quality_factors r{};
+    if (pixels[k] != 0) {
+      r.size = fminf(cfg.size_lambda * static_cast<float>(pixels[k]) / frame, cfg.size_cap);
+      r.angle = cfg.angle_without_voxels;
+      if (has_geometry && geo.offsets[k + 1] > geo.offsets[k]) {
+        float sum = 0.0f;
+        for (std::uint32_t v = geo.offsets[k]; v < geo.offsets[k + 1]; ++v)
+          sum += detail::facing(geo.rays.data() + 3 * v, geo.normals.data() + 3 * v);
+        r.angle = sum / static_cast<float>(geo.offsets[k + 1] - geo.offsets[k]);
+      }
+      float dot = 0.0f, sq = 0.0f;
+      for (std::size_t c = 0; c < channels; ++c) {
+        const float x = feat[k * channels + c];
+        dot += x * to_float(g[c]);
+        sq += x * x;
+      }
+      const float cosine = sq > 0.0f ? dot / (sqrtf(sq) * g_norm) : 0.0f;
+      r.sem = fminf(fmaxf(cosine, 0.0f), 1.0f);
+      r.dist = cfg.dist_offset + cfg.dist_scale * mean_d[k];
+      r.geo = r.size * r.angle;
+      r.quality = r.geo * r.sem * r.dist;
+    }
+    q[k] = r;
+  });
+  return out;
+}
+
+}  // namespace disc

@@ -11,6 +11,7 @@
 namespace hash_map_test {
 
 using disc_test::make_policy;
+using disc_test::on;
 using disc_test::random_integers;
 
 template <class P, class K = std::uint64_t, class V = std::uint32_t, class H = disc::murmur_hash,
@@ -98,7 +99,7 @@ TEMPLATE_TEST_CASE("hash_map handles adversarial key sets", "[hash]", DISC_TEST_
     std::vector<std::uint32_t> values(keys.size());
     std::iota(values.begin(), values.end(), 0u);
     map_t<TestType> map(policy, 1);
-    REQUIRE(map.insert(policy, keys, values) == 1);
+    REQUIRE(map.insert(policy, on(policy, keys), on(policy, values)) == 1);
     REQUIRE(map.size(policy) == 1);
     auto c = content(policy, map);
     REQUIRE(c.size() == 1);
@@ -115,7 +116,7 @@ TEMPLATE_TEST_CASE("hash_map handles adversarial key sets", "[hash]", DISC_TEST_
     for (std::size_t i = 0; i < keys.size(); ++i)
       want.emplace(keys[i], values[i]);
     map_t<TestType> map(policy);
-    map.insert(policy, keys, values);
+    map.insert(policy, on(policy, keys), on(policy, values));
     check_find(policy, map, want, {100'000, 100'001, 1ull << 50});
   }
   SECTION("keys that all share one probe chain, with linear and double hashing") {
@@ -126,10 +127,10 @@ TEMPLATE_TEST_CASE("hash_map handles adversarial key sets", "[hash]", DISC_TEST_
     for (std::size_t i = 0; i < keys.size(); ++i)
       want.emplace(keys[i], values[i]);
     map_t<TestType, std::uint64_t, std::uint32_t, constant_hash> linear(policy);
-    linear.insert(policy, keys, values);
+    linear.insert(policy, on(policy, keys), on(policy, values));
     check_find(policy, linear, want, {1, 2, 3});
     map_t<TestType, std::uint64_t, std::uint32_t, constant_hash, disc::double_hashing> dbl(policy);
-    dbl.insert(policy, keys, values);
+    dbl.insert(policy, on(policy, keys), on(policy, values));
     check_find(policy, dbl, want, {1, 2, 3});
   }
   SECTION("32-bit keys, 64-bit values, double hashing") {
@@ -141,7 +142,7 @@ TEMPLATE_TEST_CASE("hash_map handles adversarial key sets", "[hash]", DISC_TEST_
     disc::hash_map<std::uint32_t, std::uint64_t, disc::memory_space_t<TestType>, disc::murmur_hash,
                    disc::double_hashing>
         map(policy);
-    map.insert_or_apply(policy, keys, values, disc::plus{});
+    map.insert_or_apply(policy, on(policy, keys), on(policy, values), disc::plus{});
     check_find(policy, map, sums, {(1u << 20) + 1});
   }
 }
@@ -153,13 +154,13 @@ TEMPLATE_TEST_CASE("hash_map erase leaves tombstones that rehash drops", "[hash]
   std::iota(keys.begin(), keys.end(), 1000);
   std::vector<std::uint32_t> values(keys.size(), 1);
   map_t<TestType> map(policy);
-  map.insert(policy, keys, values);
+  map.insert(policy, on(policy, keys), on(policy, values));
   std::vector<std::uint64_t> odd, even;
   for (auto k : keys)
     (k % 2 ? odd : even).push_back(k);
   odd.push_back(7);  // absent: ignored
-  REQUIRE(map.erase(policy, odd) == odd.size() - 1);
-  REQUIRE(map.erase(policy, odd) == 0);
+  REQUIRE(map.erase(policy, on(policy, odd)) == odd.size() - 1);
+  REQUIRE(map.erase(policy, on(policy, odd)) == 0);
   std::unordered_map<std::uint64_t, std::uint32_t> want;
   for (auto k : even)
     want.emplace(k, 1);
@@ -170,7 +171,7 @@ TEMPLATE_TEST_CASE("hash_map erase leaves tombstones that rehash drops", "[hash]
   check_find(policy, map, want, odd);
   // Re-insert the erased keys with a new value.
   std::vector<std::uint32_t> twos(odd.size(), 2);
-  REQUIRE(map.insert(policy, odd, twos) == odd.size());
+  REQUIRE(map.insert(policy, on(policy, odd), on(policy, twos)) == odd.size());
   for (auto k : odd)
     want.emplace(k, 2);
   check_find(policy, map, want, {3, 5});
@@ -192,7 +193,7 @@ TEMPLATE_TEST_CASE("hash_map grows from capacity 1 to 10^7 keys", "[hash]", DISC
     std::vector<std::uint32_t> values(batch);
     for (std::size_t i = 0; i < batch; ++i)
       values[i] = static_cast<std::uint32_t>(keys[i]);
-    REQUIRE(map.insert(policy, keys, values) == batch);
+    REQUIRE(map.insert(policy, on(policy, keys), on(policy, values)) == batch);
     total += batch;
     REQUIRE(map.size(policy) == total);
     REQUIRE(static_cast<double>(total) <= map.max_load_factor() * map.capacity());
@@ -241,7 +242,7 @@ TEMPLATE_TEST_CASE("insert_or_apply matches a serial reduction for add, min, max
       k[i] = i % 100;
     std::vector<float> v(k.size(), 0.25f);
     disc::hash_map<std::uint64_t, float, disc::memory_space_t<TestType>> fmap(policy);
-    fmap.insert_or_apply(policy, k, v, disc::plus{});
+    fmap.insert_or_apply(policy, on(policy, k), on(policy, v), disc::plus{});
     auto c = content(policy, fmap);
     REQUIRE(c.size() == 100);
     for (auto& [key, sum] : c)
@@ -271,7 +272,7 @@ TEMPLATE_TEST_CASE("index mode assigns dense indices that survive growth", "[has
   // Grow far beyond the current capacity: old indices stay, new keys continue the sequence.
   std::vector<std::uint64_t> more(500'000);
   std::iota(more.begin(), more.end(), 100'000);
-  REQUIRE(map.insert_index(policy, more, disc::view<std::uint32_t>()) == more.size());
+  REQUIRE(map.insert_index(policy, on(policy, more), disc::view<std::uint32_t>()) == more.size());
   std::vector<std::uint64_t> old_keys;
   for (auto& [k, i] : index_of)
     old_keys.push_back(k);
@@ -320,14 +321,17 @@ TEMPLATE_TEST_CASE("hash_map rejects reserved keys and bad options without chang
   map_t<TestType> map(policy);
   std::vector<std::uint64_t> keys = {1, 2, 3, ~std::uint64_t(0) - 1, 5};
   std::vector<std::uint32_t> values(keys.size(), 1);
-  map.insert(policy, std::vector<std::uint64_t>{9}, std::vector<std::uint32_t>{9});
-  disc_test::require_disc_error([&] { map.insert(policy, keys, values); },
+  map.insert(policy, on(policy, std::vector<std::uint64_t>{9}),
+             on(policy, std::vector<std::uint32_t>{9}));
+  disc_test::require_disc_error([&] { map.insert(policy, on(policy, keys), on(policy, values)); },
                                 "disc::hash_map::insert: key 3 equals a reserved sentinel");
-  disc_test::require_disc_error([&] { map.insert_or_apply(policy, keys, values, disc::plus{}); },
-                                "insert_or_apply: key 3");
+  disc_test::require_disc_error(
+      [&] { map.insert_or_apply(policy, on(policy, keys), on(policy, values), disc::plus{}); },
+      "insert_or_apply: key 3");
   REQUIRE(content(policy, map) == std::map<std::uint64_t, std::uint32_t>{{9, 9}});
-  disc_test::require_disc_error([&] { map.insert(policy, keys, std::vector<std::uint32_t>(2)); },
-                                "keys has 5 elements but values has 2");
+  disc_test::require_disc_error(
+      [&] { map.insert(policy, on(policy, keys), on(policy, std::vector<std::uint32_t>(2))); },
+      "keys has 5 elements but values has 2");
   disc_test::require_disc_error(
       [&] {
         map_t<TestType>(policy, 0, {1.0, {}});
@@ -344,9 +348,29 @@ TEST_CASE("host and cuda hash maps hold identical content", "[hash][cuda]") {
   auto values = random_integers<std::uint32_t>(keys.size(), 42, 0, 100);
   auto run = [&](const auto& policy) {
     map_t<std::remove_cvref_t<decltype(policy)>> map(policy);
-    map.insert_or_apply(policy, keys, values, disc::plus{});
+    map.insert_or_apply(policy, on(policy, keys), on(policy, values), disc::plus{});
     return content(policy, map);
   };
   REQUIRE(run(disc::host{}) == run(disc::cuda{}));
+}
+#endif
+
+#if DISC_HAS_CUDA
+TEST_CASE("cuda calls given host memory fail with a clear error", "[hash][cuda]") {
+  disc::cuda policy;
+  map_t<disc::cuda> map(policy);
+  std::vector<std::uint64_t> keys = {1, 2, 3};
+  std::vector<std::uint32_t> values = {1, 2, 3};
+  disc_test::require_disc_error(
+      [&] { map.insert(policy, keys, on(policy, values)); },
+      "disc::hash_map::insert: keys is in host memory, but disc::cuda calls need device memory");
+  REQUIRE(map.size(policy) == 0);
+  disc::hash_map<std::uint64_t, std::uint32_t, disc::host_memory> host_map(disc::host{});
+  auto device_keys = on(policy, keys);
+  disc_test::require_disc_error(
+      [&] {
+        host_map.insert(disc::host{}, device_keys.view(), disc::view<const std::uint32_t>(values));
+      },
+      "keys is in device memory, but disc::host calls need host memory");
 }
 #endif

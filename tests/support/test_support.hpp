@@ -45,6 +45,12 @@ inline std::vector<std::size_t> adversarial_sizes() {
   return {0, 1, 2, 3, 31, 32, 33, 1023, 1024, 1025, 65535, 65537, (1u << 20) + 1};
 }
 
+/// A copy of host data in the policy's memory space (device memory for disc::cuda).
+template <class P, class T>
+auto on(const P& policy, const std::vector<T>& v) {
+  return disc::to_buffer(policy, v);
+}
+
 /// Runs `f` and checks that it throws a disc::error whose message contains `fragment`.
 template <class F>
 void require_disc_error(F&& f, const std::string& fragment) {

@@ -46,7 +46,7 @@ template <class P>
 void check(const P& policy, const std::vector<disc::vec3f>& points, float s,
            disc::voxelize_method method) {
   auto want = brute_force(points, s);
-  auto grid = disc::voxelize(policy, points, s, {true, method});
+  auto grid = disc::voxelize(policy, disc_test::on(policy, points), s, {true, method});
   REQUIRE(grid.size() == want.size());
   auto keys = disc::to_host(policy, grid.keys);
   auto counts = disc::to_host(policy, grid.counts);
@@ -115,20 +115,25 @@ TEMPLATE_TEST_CASE("voxelize rejects bad sizes and out-of-range points", "[voxel
                    DISC_TEST_POLICIES) {
   auto policy = disc_test::make_policy<TestType>();
   std::vector<disc::vec3f> points = {{0, 0, 0}, {1, 1, 1}, {0, 3e6f, 0}};
-  disc_test::require_disc_error([&] { disc::voxelize(policy, points, 0.0f); },
-                                "disc::voxelize: voxel size must be positive and finite");
   disc_test::require_disc_error(
-      [&] { disc::voxelize(policy, points, std::numeric_limits<float>::quiet_NaN()); },
+      [&] { disc::voxelize(policy, disc_test::on(policy, points), 0.0f); },
+      "disc::voxelize: voxel size must be positive and finite");
+  disc_test::require_disc_error(
+      [&] {
+        disc::voxelize(policy, disc_test::on(policy, points),
+                       std::numeric_limits<float>::quiet_NaN());
+      },
       "voxel size must be positive");
-  disc_test::require_disc_error([&] { disc::voxelize(policy, points, 1.0f); },
-                                "disc::voxelize: point 2 lies outside the voxel key range");
+  disc_test::require_disc_error(
+      [&] { disc::voxelize(policy, disc_test::on(policy, points), 1.0f); },
+      "disc::voxelize: point 2 lies outside the voxel key range");
 }
 
 #if DISC_HAS_CUDA
 TEST_CASE("host and cuda voxelize give the same voxels", "[voxel][cuda]") {
   auto points = random_cloud(500'000, 9, 2.0f);
   auto host = disc::voxelize(disc::host{}, points, 0.025f, {true});
-  auto dev = disc::voxelize(disc::cuda{}, points, 0.025f, {true});
+  auto dev = disc::voxelize(disc::cuda{}, disc::to_buffer(disc::cuda{}, points), 0.025f, {true});
   REQUIRE(disc::to_host(disc::host{}, host.keys) == disc::to_host(disc::cuda{}, dev.keys));
   REQUIRE(disc::to_host(disc::host{}, host.counts) == disc::to_host(disc::cuda{}, dev.counts));
   REQUIRE(disc::to_host(disc::host{}, host.point_voxel)

@@ -4,6 +4,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/accessible.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/hash/detail/bulk.hpp>
 #include <disc/hash/hash_map_ref.hpp>
@@ -118,6 +119,7 @@ class hash_map {
     auto values = as_view(values_arg);
     detail::require_equal_sizes(keys.size(), values.size(), "disc::hash_map::insert", "keys",
                                 "values");
+    detail::require_accessible(policy, values, "disc::hash_map::insert", "values");
     return bulk_insert(
         policy, keys, "disc::hash_map::insert",
         [=] DISC_HD(ref_type r, std::size_t i) { return r.insert_uncounted(keys[i], values[i]); });
@@ -130,6 +132,7 @@ class hash_map {
     auto values = as_view(values_arg);
     detail::require_equal_sizes(keys.size(), values.size(), "disc::hash_map::insert_or_apply",
                                 "keys", "values");
+    detail::require_accessible(policy, values, "disc::hash_map::insert_or_apply", "values");
     return bulk_insert(policy, keys, "disc::hash_map::insert_or_apply",
                        [=] DISC_HD(ref_type r, std::size_t i) {
                          return r.insert_or_apply_uncounted(keys[i], values[i], op);
@@ -145,6 +148,7 @@ class hash_map {
     if (!indices.empty()) {
       detail::require_equal_sizes(keys.size(), indices.size(), "disc::hash_map::insert_index",
                                   "keys", "indices");
+      detail::require_accessible(policy, indices, "disc::hash_map::insert_index", "indices");
     }
     return bulk_insert(policy, keys, "disc::hash_map::insert_index",
                        [=] DISC_HD(ref_type r, std::size_t i) {
@@ -168,6 +172,8 @@ class hash_map {
     auto values = as_view(values_arg);
     detail::require_equal_sizes(keys.size(), values.size(), "disc::hash_map::find", "keys",
                                 "values");
+    detail::require_accessible(policy, keys, "disc::hash_map::find", "keys");
+    detail::require_accessible(policy, values, "disc::hash_map::find", "values");
     ref_type r = ref();
     for_each_index(policy, keys.size(),
                    [=] DISC_HD(std::size_t i) { values[i] = r.find(keys[i]); });
@@ -179,6 +185,8 @@ class hash_map {
     auto keys = as_view(keys_arg);
     auto out = as_view(out_arg);
     detail::require_equal_sizes(keys.size(), out.size(), "disc::hash_map::contains", "keys", "out");
+    detail::require_accessible(policy, keys, "disc::hash_map::contains", "keys");
+    detail::require_accessible(policy, out, "disc::hash_map::contains", "out");
     ref_type r = ref();
     for_each_index(policy, keys.size(),
                    [=] DISC_HD(std::size_t i) { out[i] = r.contains(keys[i]) ? 1 : 0; });
@@ -188,6 +196,7 @@ class hash_map {
   template <policy_for<Memory> P, viewable Keys>
   std::size_t erase(const P& policy, Keys&& keys_arg) {
     auto keys = as_view(keys_arg);
+    detail::require_accessible(policy, keys, "disc::hash_map::erase", "keys");
     ref_type r = ref();
     std::size_t erased = transform_reduce(
         policy, keys.size(),
@@ -241,6 +250,7 @@ class hash_map {
   template <class P, class Op>
   std::size_t bulk_insert(const P& policy, view<const K> keys, const char* where, Op op) {
     if (keys.empty()) return 0;
+    detail::require_accessible(policy, keys, where, "keys");
     std::size_t first_bad = detail::first_reserved_key(policy, keys, options_.sentinels);
     if (first_bad != ~std::size_t(0)) {
       throw error(where, "key " + std::to_string(first_bad)

@@ -1,6 +1,7 @@
 // disc::voxelize: the occupied voxels of a point set, with counts and centroids.
 #pragma once
 
+#include <disc/core/detail/accessible.hpp>
 #include <disc/voxel/detail/voxelize_impl.hpp>
 
 #include <limits>
@@ -47,6 +48,7 @@ voxel_grid<memory_space_t<P>> voxelize(const P& policy, Points&& points_arg, flo
           "voxel size must be positive and finite, got " + std::to_string(voxel_size));
   require(points.size() < std::numeric_limits<std::uint32_t>::max(), where,
           "at most 2^32 - 2 points per call");
+  detail::require_accessible(policy, points, where, "points");
   detail::point_census c = detail::census(policy, points, voxel_size);
   if (c.first_out_of_range != ~std::uint64_t(0)) {
     throw error(where, "point " + std::to_string(c.first_out_of_range) +

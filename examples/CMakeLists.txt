@@ -1,3 +1,5 @@
+find_library(DISC_STB_LIBRARY stb REQUIRED)
+
 # One program per capability; each is plain C++ run on the host backend, or on CUDA with
 # --backend cuda in a CUDA build (compiled then by nvcc from a generated .cu).
 function(disc_example name source)
@@ -12,3 +14,6 @@ function(disc_example name source)
   target_link_libraries(${name} PRIVATE disc::disc disc_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endfunction()
+
+disc_example(disc_voxelize voxelize_cloud/main.cpp)
+target_link_libraries(disc_voxelize PRIVATE ${DISC_STB_LIBRARY})

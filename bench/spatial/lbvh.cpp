@@ -106,7 +106,7 @@ void lbvh_nearest_k8(benchmark::State& state, const P& policy) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const auto m = static_cast<std::size_t>(state.range(1));
   tree_t<P> tree(policy, disc::to_buffer(policy, scene(n, 1, n)));
-  std::vector<disc::point3<float>> pts(m);
+  std::vector<disc::vec3<float>> pts(m);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<float> u(0.0f, 100.0f);
   for (auto& p : pts)

@@ -34,7 +34,7 @@ TEMPLATE_TEST_CASE("aabb geometry", "[spatial]", float, double) {
     REQUIRE(disc::contains(a, e));
   }
   SECTION("expand, merge, inflate, centroid") {
-    const auto ex = disc::expand(a, disc::point3<T>{-1, 5, 1});
+    const auto ex = disc::expand(a, disc::vec3<T>{-1, 5, 1});
     REQUIRE((ex.min.x == -1 && ex.max.y == 5 && ex.min.z == 0 && ex.max.z == 2));
     const auto m = disc::merge(a, far);
     REQUIRE((m.min.x == 0 && m.max.x == 6));
@@ -49,8 +49,8 @@ TEMPLATE_TEST_CASE("aabb geometry", "[spatial]", float, double) {
     REQUIRE(disc::intersects(face, a));
     REQUIRE_FALSE(disc::intersects(a, far));
     REQUIRE(disc::intersects(disc::inflate(a, T(3)), far));
-    REQUIRE(disc::contains(a, disc::point3<T>{2, 2, 2}));
-    REQUIRE_FALSE(disc::contains(a, disc::point3<T>{2, 2, T(2.5)}));
+    REQUIRE(disc::contains(a, disc::vec3<T>{2, 2, 2}));
+    REQUIRE_FALSE(disc::contains(a, disc::vec3<T>{2, 2, T(2.5)}));
     REQUIRE(disc::contains(box<T>(-1, -1, -1, 3, 3, 3), a));
     REQUIRE_FALSE(disc::contains(a, b));
     const auto point = box<T>(1, 1, 1, 1, 1, 1);
@@ -69,8 +69,8 @@ TEMPLATE_TEST_CASE("aabb geometry", "[spatial]", float, double) {
     REQUIRE(disc::iou(flat, flat) == T(0));  // no union volume
   }
   SECTION("squared distances") {
-    REQUIRE(disc::distance_squared(a, disc::point3<T>{1, 1, 1}) == T(0));
-    REQUIRE(disc::distance_squared(a, disc::point3<T>{5, 2, -4}) == T(9 + 0 + 16));
+    REQUIRE(disc::distance_squared(a, disc::vec3<T>{1, 1, 1}) == T(0));
+    REQUIRE(disc::distance_squared(a, disc::vec3<T>{5, 2, -4}) == T(9 + 0 + 16));
     REQUIRE(disc::distance_squared(a, far) == T(3 * 9));
     REQUIRE(disc::distance_squared(a, face) == T(0));
     REQUIRE(disc::distance_squared(far, a) == disc::distance_squared(a, far));
@@ -79,7 +79,7 @@ TEMPLATE_TEST_CASE("aabb geometry", "[spatial]", float, double) {
 
 TEMPLATE_TEST_CASE("aabb construction rejects invalid boxes", "[spatial]", float, double) {
   using T = TestType;
-  using P = disc::point3<T>;
+  using P = disc::vec3<T>;
   const T nan = std::numeric_limits<T>::quiet_NaN();
   const T inf = std::numeric_limits<T>::infinity();
   REQUIRE(disc::is_valid(disc::make_aabb(P{0, 0, 0}, P{1, 0, 2})));

@@ -28,7 +28,7 @@ std::vector<disc::aabb<T>> make_scene(scene s, std::size_t n, std::uint64_t seed
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<disc::aabb<T>> out(n);
-  std::vector<disc::point3<double>> clusters(8);
+  std::vector<disc::vec3<double>> clusters(8);
   for (auto& c : clusters)
     c = {100 * u(rng), 100 * u(rng), 100 * u(rng)};
   const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(static_cast<double>(n)))) + 1;
@@ -120,7 +120,7 @@ std::vector<disc::index_pair> sweep_pairs(const std::vector<disc::aabb<T>>& boxe
 /// The k nearest by sorting all (squared distance, index) pairs.
 template <class T>
 void brute_nearest(const std::vector<disc::aabb<T>>& boxes,
-                   const std::vector<disc::point3<T>>& points, std::size_t k,
+                   const std::vector<disc::vec3<T>>& points, std::size_t k,
                    std::vector<std::uint32_t>& idx, std::vector<T>& dist) {
   k = std::min(k, boxes.size());
   idx.clear();
@@ -161,7 +161,7 @@ void check_self(const P& policy, const std::vector<disc::aabb<T>>& boxes, T marg
 
 template <class T, class P>
 void check_nearest(const P& policy, const std::vector<disc::aabb<T>>& boxes,
-                   const std::vector<disc::point3<T>>& points, std::size_t k) {
+                   const std::vector<disc::vec3<T>>& points, std::size_t k) {
   disc::lbvh<T, disc::memory_space_t<P>> tree(policy, disc::to_buffer(policy, boxes));
   auto got = tree.query_nearest(policy, disc::to_buffer(policy, points), k);
   std::vector<std::uint32_t> idx;
@@ -173,11 +173,11 @@ void check_nearest(const P& policy, const std::vector<disc::aabb<T>>& boxes,
 }
 
 template <class T>
-std::vector<disc::point3<T>> random_points(std::size_t n, std::uint64_t seed, double lo,
+std::vector<disc::vec3<T>> random_points(std::size_t n, std::uint64_t seed, double lo,
                                            double hi) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(lo, hi);
-  std::vector<disc::point3<T>> out(n);
+  std::vector<disc::vec3<T>> out(n);
   for (auto& p : out)
     p = {static_cast<T>(u(rng)), static_cast<T>(u(rng)), static_cast<T>(u(rng))};
   return out;
@@ -251,7 +251,7 @@ TEMPLATE_TEST_CASE("lbvh nearest matches a sorted brute force, ties to the small
     }
   }
   // Integer points among unit cubes: many exactly equal distances.
-  std::vector<disc::point3<double>> grid_points;
+  std::vector<disc::vec3<double>> grid_points;
   for (int i = 0; i < 64; ++i)
     grid_points.push_back({double(i % 4), double((i / 4) % 4), double(i / 16)});
   check_nearest<double>(policy, make_scene<double>(scene::touching, 200, 1), grid_points, 9);

@@ -6,6 +6,7 @@
 
 #include <disc/core/config.hpp>
 #include <disc/core/error.hpp>
+#include <disc/core/vec.hpp>
 
 #include <cmath>
 #include <cstddef>
@@ -14,16 +15,6 @@
 #include <type_traits>
 
 namespace disc {
-
-/// A point of 3-D space. Aggregate: `disc::point3<float>{1, 2, 3}`.
-template <class T>
-struct point3 {
-  T x, y, z;
-  /// Coordinate `axis` (0, 1 or 2).
-  DISC_HD constexpr T operator[](int axis) const noexcept {
-    return axis == 0 ? x : (axis == 1 ? y : z);
-  }
-};
 
 /// An axis-aligned box [min, max] (closed on every side). Aggregate:
 /// `disc::aabb<float>{{0, 0, 0}, {1, 1, 1}}`. A box is *valid* when its coordinates are finite and
@@ -34,8 +25,8 @@ struct aabb {
   static_assert(std::is_floating_point_v<T>, "disc::aabb holds float or double coordinates");
   using value_type = T;
 
-  point3<T> min;
-  point3<T> max;
+  vec3<T> min;
+  vec3<T> max;
 
   /// The box containing nothing: merging it with a box b gives b.
   DISC_HD static constexpr aabb empty() noexcept {
@@ -111,7 +102,7 @@ DISC_HD constexpr bool is_empty(const aabb<T>& b) noexcept {
 /// The box [min, max]. Throws `disc::error` ("disc::make_aabb: ...") when a coordinate is not
 /// finite or min > max on an axis (the message names the axis).
 template <class T>
-aabb<T> make_aabb(const point3<T>& min, const point3<T>& max) {
+aabb<T> make_aabb(const vec3<T>& min, const vec3<T>& max) {
   const aabb<T> b{min, max};
   for (int a = 0; a < 3; ++a) {
     if (!detail::finite(min[a]) || !detail::finite(max[a])) {
@@ -129,7 +120,7 @@ aabb<T> make_aabb(const point3<T>& min, const point3<T>& max) {
 /// The box [centre - half, centre + half]. Throws `disc::error` when a value is not finite or a
 /// half extent is negative.
 template <class T>
-aabb<T> make_aabb_centered(const point3<T>& centre, const point3<T>& half) {
+aabb<T> make_aabb_centered(const vec3<T>& centre, const vec3<T>& half) {
   for (int a = 0; a < 3; ++a) {
     if (!(half[a] >= T(0))) {
       throw error("disc::make_aabb_centered",
@@ -142,13 +133,13 @@ aabb<T> make_aabb_centered(const point3<T>& centre, const point3<T>& half) {
 
 /// The centre of a box (undefined for an empty box).
 template <class T>
-DISC_HD constexpr point3<T> centroid(const aabb<T>& b) noexcept {
+DISC_HD constexpr vec3<T> centroid(const aabb<T>& b) noexcept {
   return {(b.min.x + b.max.x) * T(0.5), (b.min.y + b.max.y) * T(0.5), (b.min.z + b.max.z) * T(0.5)};
 }
 
 /// The smallest box containing `b` and the point `p`.
 template <class T>
-DISC_HD constexpr aabb<T> expand(const aabb<T>& b, const point3<T>& p) noexcept {
+DISC_HD constexpr aabb<T> expand(const aabb<T>& b, const vec3<T>& p) noexcept {
   using detail::max_of;
   using detail::min_of;
   return {{min_of(b.min.x, p.x), min_of(b.min.y, p.y), min_of(b.min.z, p.z)},
@@ -182,7 +173,7 @@ DISC_HD constexpr bool intersects(const aabb<T>& a, const aabb<T>& b) noexcept {
 
 /// True when the point lies in the closed box.
 template <class T>
-DISC_HD constexpr bool contains(const aabb<T>& b, const point3<T>& p) noexcept {
+DISC_HD constexpr bool contains(const aabb<T>& b, const vec3<T>& p) noexcept {
   return b.min.x <= p.x && p.x <= b.max.x && b.min.y <= p.y && p.y <= b.max.y && b.min.z <= p.z
          && p.z <= b.max.z;
 }
@@ -223,7 +214,7 @@ DISC_HD constexpr T iou(const aabb<T>& a, const aabb<T>& b) noexcept {
 /// The squared Euclidean distance from `p` to the nearest point of `b` (0 inside). Rounded the
 /// same way on host and device.
 template <class T>
-DISC_HD inline T distance_squared(const aabb<T>& b, const point3<T>& p) noexcept {
+DISC_HD inline T distance_squared(const aabb<T>& b, const vec3<T>& p) noexcept {
   using detail::gap;
   return detail::sum_of_squares(gap(b.min.x, b.max.x, p.x, p.x), gap(b.min.y, b.max.y, p.y, p.y),
                                 gap(b.min.z, b.max.z, p.z, p.z));

@@ -95,7 +95,7 @@ class lbvh {
     auto inv = [](T a, T b) {
       return b > a ? T(1) / (b - a) : T(0);
     };
-    const point3<T> inv_extent{inv(lo.x, hi.x), inv(lo.y, hi.y), inv(lo.z, hi.z)};
+    const vec3<T> inv_extent{inv(lo.x, hi.x), inv(lo.y, hi.y), inv(lo.z, hi.z)};
     for_each_index(policy, n,
                    detail::morton_pass<T>{boxes.data(), codes_.data(), order_.data(),
                                           scratch().arrivals, lo, inv_extent, n});
@@ -196,8 +196,8 @@ class lbvh {
   nearest_result<T, M> query_nearest(const P& policy, Points&& points_arg, std::size_t k) const {
     constexpr const char* where = "disc::lbvh::query_nearest";
     auto points = as_view(points_arg);
-    static_assert(std::is_same_v<std::remove_const_t<element_t<Points>>, point3<T>>,
-                  "disc::lbvh::query_nearest takes points of the tree's point3<T>");
+    static_assert(std::is_same_v<std::remove_const_t<element_t<Points>>, vec3<T>>,
+                  "disc::lbvh::query_nearest takes points of the tree's vec3<T>");
     require(k != 0, where, "k must be at least 1");
     const std::size_t m = points.size();
     check_first_invalid(policy, m, detail::invalid_point_index<T>{points.data()}, where,
@@ -207,7 +207,7 @@ class lbvh {
     out.indices = buffer<std::uint32_t, M>(policy, m * out.k);
     out.distances = buffer<T, M>(policy, m * out.k);
     if (out.k != 0) {
-      const auto order = query_order(policy, view<const point3<T>>(points));
+      const auto order = query_order(policy, view<const vec3<T>>(points));
       for_each_index(policy, m,
                      detail::nearest_pass<T>{ref(), points.data(), order.data(),
                                              static_cast<std::uint32_t>(out.k), out.indices.data(),
@@ -340,8 +340,8 @@ class lbvh {
   std::uint32_t capacity_ = 0;
   std::size_t size_ = 0;
   aabb<T> bounds_ = aabb<T>::empty();
-  point3<T> lo_{};          // the Morton frame of the last build: the centres' lower corner
-  point3<T> inv_extent_{};  // and the reciprocal extents
+  vec3<T> lo_{};          // the Morton frame of the last build: the centres' lower corner
+  vec3<T> inv_extent_{};  // and the reciprocal extents
 };
 
 }  // namespace disc

@@ -43,7 +43,7 @@ struct summarise_box {
   DISC_HD box_summary<T> operator()(std::size_t i) const {
     const aabb<T> b = boxes[i];
     if (!is_valid(b)) return {aabb<T>::empty(), aabb<T>::empty(), static_cast<std::uint32_t>(i)};
-    const point3<T> c = centroid(b);
+    const vec3<T> c = centroid(b);
     return {b, aabb<T>{c, c}, no_invalid_box};
   }
 };
@@ -73,8 +73,8 @@ struct morton_pass {
   std::uint64_t* codes;
   std::uint32_t* order;
   std::int32_t* arrivals;
-  point3<T> lo;
-  point3<T> inv_extent;
+  vec3<T> lo;
+  vec3<T> inv_extent;
   std::uint32_t n;
   DISC_HD void operator()(std::size_t i) const {
     codes[i] = morton63(centroid(boxes[i]), lo, inv_extent);
@@ -83,14 +83,14 @@ struct morton_pass {
   }
 };
 
-inline DISC_HD point3<float> centre_of(const point3<float>& p) noexcept {
+inline DISC_HD vec3<float> centre_of(const vec3<float>& p) noexcept {
   return p;
 }
-inline DISC_HD point3<double> centre_of(const point3<double>& p) noexcept {
+inline DISC_HD vec3<double> centre_of(const vec3<double>& p) noexcept {
   return p;
 }
 template <class T>
-DISC_HD point3<T> centre_of(const aabb<T>& b) noexcept {
+DISC_HD vec3<T> centre_of(const aabb<T>& b) noexcept {
   return centroid(b);
 }
 
@@ -101,8 +101,8 @@ struct query_morton_pass {
   const Q* queries;
   std::uint64_t* codes;
   std::uint32_t* order;
-  point3<T> lo;
-  point3<T> inv_extent;
+  vec3<T> lo;
+  vec3<T> inv_extent;
   DISC_HD void operator()(std::size_t i) const {
     codes[i] = morton63(centre_of(queries[i]), lo, inv_extent);
     order[i] = static_cast<std::uint32_t>(i);

@@ -33,9 +33,9 @@ struct invalid_box_index {
 };
 template <class T>
 struct invalid_point_index {
-  const point3<T>* points;
+  const vec3<T>* points;
   DISC_HD std::uint32_t operator()(std::size_t i) const {
-    const point3<T> p = points[i];
+    const vec3<T> p = points[i];
     return finite(p.x) && finite(p.y) && finite(p.z) ? no_invalid_box
                                                      : static_cast<std::uint32_t>(i);
   }
@@ -160,7 +160,7 @@ struct self_fill_pass {
 template <class T>
 struct nearest_pass {
   lbvh_ref<T> tree;
-  const point3<T>* points;
+  const vec3<T>* points;
   const std::uint32_t* order;
   std::uint32_t k;
   std::uint32_t* indices;

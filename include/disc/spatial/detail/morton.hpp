@@ -33,8 +33,8 @@ DISC_HD constexpr std::uint64_t quantise_21(T v, T lo, T inv_extent) noexcept {
 /// The 63-bit Morton code of point `p` in a scene starting at `lo` with per-axis reciprocal
 /// extents `inv` (x in the most significant position of each bit triple).
 template <class T>
-DISC_HD constexpr std::uint64_t morton63(const point3<T>& p, const point3<T>& lo,
-                                         const point3<T>& inv) noexcept {
+DISC_HD constexpr std::uint64_t morton63(const vec3<T>& p, const vec3<T>& lo,
+                                         const vec3<T>& inv) noexcept {
   return spread_bits_21(quantise_21(p.x, lo.x, inv.x)) << 2
          | spread_bits_21(quantise_21(p.y, lo.y, inv.y)) << 1
          | spread_bits_21(quantise_21(p.z, lo.z, inv.z));

@@ -96,7 +96,7 @@ class lbvh_ref {
   /// The min(k, size()) boxes nearest to `p` by squared box distance (0 inside a box), ties to the
   /// smaller index, written to `indices[0, m)` and `distances[0, m)` (squared) in ascending
   /// order; returns m. Both arrays must hold k entries; they are the search's heap.
-  DISC_HD std::uint32_t nearest(const point3<T>& p, std::uint32_t k, std::uint32_t* indices,
+  DISC_HD std::uint32_t nearest(const vec3<T>& p, std::uint32_t k, std::uint32_t* indices,
                                 T* distances) const {
     if (n_ == 0 || k == 0) return 0;
     std::uint32_t count = 0;

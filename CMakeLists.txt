@@ -58,6 +58,16 @@ target_compile_options(disc_warnings INTERFACE
   $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra,-Werror
                              --diag-suppress=20011,20012,20013,20014,20015>)
 
+# disc/io/depth_image.hpp decodes PNG with stb_image (Debian's libstb-dev: header + libstb.so);
+# the tests and examples that read depth images link disc::stb.
+if(DISC_BUILD_TESTS OR DISC_BUILD_EXAMPLES OR DISC_BUILD_BENCH)
+  find_path(DISC_STB_INCLUDE_DIR stb/stb_image.h REQUIRED)
+  find_library(DISC_STB_LIBRARY stb REQUIRED)
+  add_library(disc::stb INTERFACE IMPORTED)
+  set_target_properties(disc::stb PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${DISC_STB_INCLUDE_DIR}
+                                             INTERFACE_LINK_LIBRARIES ${DISC_STB_LIBRARY})
+endif()
+
 if(DISC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

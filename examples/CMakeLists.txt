@@ -1,5 +1,3 @@
-find_library(DISC_STB_LIBRARY stb REQUIRED)
-
 # One program per capability; each is plain C++ run on the host backend, or on CUDA with
 # --backend cuda in a CUDA build (compiled then by nvcc from a generated .cu).
 function(disc_example name source)
@@ -16,4 +14,4 @@ function(disc_example name source)
 endfunction()
 
 disc_example(disc_voxelize voxelize_cloud/main.cpp)
-target_link_libraries(disc_voxelize PRIVATE ${DISC_STB_LIBRARY})
+target_link_libraries(disc_voxelize PRIVATE disc::stb)

@@ -5,6 +5,7 @@
 
 #include <disc/hash.hpp>
 
+#include <algorithm>
 #include <random>
 #include <unordered_map>
 #include <vector>
@@ -126,6 +127,10 @@ DISC_HASH_BENCH(hash_insert_or_apply);
 void std_unordered_map_insert_find(benchmark::State& state) {
   auto [slots, n] = parse(state);
   auto keys = distinct_keys(n, 1);
+  // Queries in an order unrelated to insertion, as disc's find benchmarks issue them; in insertion
+  // order the list nodes would be visited in allocation order and flatter the reference.
+  auto queries = keys;
+  std::shuffle(queries.begin(), queries.end(), std::mt19937_64(2));
   double insert_s = 0, find_s = 0;
   for (auto _ : state) {
     std::unordered_map<key_t, value_t> map;

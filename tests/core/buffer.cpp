@@ -2,6 +2,7 @@
 #include "../support/test_support.hpp"
 
 #include <atomic>
+#include <cstring>
 #include <memory_resource>
 #include <numeric>
 
@@ -164,3 +165,25 @@ TEST_CASE("host and cuda give identical sort_by_key and reduce_by_key", "[core][
   REQUIRE(run(disc::host{}) == run(disc::cuda{}));
 }
 #endif
+
+TEST_CASE("caching_host_resource reuses large blocks and respects its limit", "[core]") {
+  disc::caching_host_resource cache(std::size_t{1} << 20);
+  void* a = cache.allocate(100'000, 8);
+  std::memset(a, 1, 100'000);
+  cache.deallocate(a, 100'000, 8);
+  REQUIRE(cache.cached_bytes() == 131072);  // rounded up to a power of two
+  void* b = cache.allocate(120'000, 16);    // same block size: the cached block comes back
+  REQUIRE(b == a);
+  REQUIRE(cache.cached_bytes() == 0);
+  void* small = cache.allocate(100, 8);  // below the cached size: straight upstream
+  cache.deallocate(small, 100, 8);
+  REQUIRE(cache.cached_bytes() == 0);
+  void* big = cache.allocate(std::size_t{3} << 20, 8);  // over the limit: freed upstream
+  cache.deallocate(big, std::size_t{3} << 20, 8);
+  REQUIRE(cache.cached_bytes() == 0);
+  cache.deallocate(b, 120'000, 16);
+  REQUIRE(cache.cached_bytes() == 131072);
+  cache.release();
+  REQUIRE(cache.cached_bytes() == 0);
+  REQUIRE(disc::host{}.resource() == disc::default_host_resource());
+}

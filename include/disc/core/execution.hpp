@@ -29,14 +29,15 @@ struct device_memory {
 };
 
 /// Runs bulk work on the CPU with OpenMP. `threads == 0` uses OpenMP's default team size.
-/// Memory for buffers and for algorithm temporaries comes from `resource`.
+/// Memory for buffers and for algorithm temporaries comes from `resource` (by default the
+/// process-wide caching resource, see default_host_resource).
 class host {
  public:
   using memory_space = host_memory;
 
   host() = default;
   /// Throws `disc::error` when `threads < 0` or `resource` is null.
-  explicit host(int threads, std::pmr::memory_resource* resource = std::pmr::new_delete_resource())
+  explicit host(int threads, std::pmr::memory_resource* resource = default_host_resource())
       : threads_(threads), resource_(resource) {
     require(threads >= 0, "disc::host", "thread count must be >= 0");
     require(resource != nullptr, "disc::host", "memory resource must not be null");
@@ -49,7 +50,7 @@ class host {
 
  private:
   int threads_ = 0;
-  std::pmr::memory_resource* resource_ = std::pmr::new_delete_resource();
+  std::pmr::memory_resource* resource_ = default_host_resource();
 };
 
 #if DISC_HAS_CUDA

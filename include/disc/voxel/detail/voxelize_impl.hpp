@@ -55,10 +55,12 @@ struct voxel_outputs {
   buffer<std::uint32_t, M> point_voxel;
 };
 
-/// Per unique voxel j: key, count and centroid from a sum in accumulator order `order[j]`.
+/// Per unique voxel j (keys as raw bits, ascending): key, count and centroid from the sum at
+/// `order[j]` (or j when `order` is empty).
 template <class P, class M>
-void finish_voxels(const P& policy, view<const voxel_key> keys, view<const voxel_accumulator> sums,
-                   view<const std::uint32_t> order, float voxel_size, voxel_outputs<M>& out) {
+void finish_voxels(const P& policy, view<const std::uint64_t> keys,
+                   view<const voxel_accumulator> sums, view<const std::uint32_t> order,
+                   float voxel_size, voxel_outputs<M>& out) {
   out.keys = buffer<voxel_key, M>(policy, keys.size());
   out.counts = buffer<std::uint32_t, M>(policy, keys.size());
   out.centroids = buffer<vec3f, M>(policy, keys.size());
@@ -67,41 +69,43 @@ void finish_voxels(const P& policy, view<const voxel_key> keys, view<const voxel
   auto g = out.centroids.view();
   for_each_index(policy, keys.size(), [=] DISC_HD(std::size_t j) {
     voxel_accumulator a = sums[order.empty() ? j : order[j]];
-    vec3f corner = keys[j].corner(voxel_size);
+    const voxel_key key{keys[j]};
+    vec3f corner = key.corner(voxel_size);
     float inv = 1.0f / static_cast<float>(a.n);
-    k[j] = keys[j];
+    k[j] = key;
     c[j] = a.n;
     g[j] = {corner.x + a.x * inv, corner.y + a.y * inv, corner.z + a.z * inv};
   });
 }
 
-/// Sort path: sort (key, point id) pairs, reduce runs of equal keys.
+/// Sort path: sort (key bits, point id) pairs, reduce runs of equal keys. Keys are sorted as
+/// integers so that both backends use a radix sort.
 template <class P, class M = memory_space_t<P>>
 voxel_outputs<M> voxelize_by_sort(const P& policy, view<const vec3f> points, float voxel_size,
                                   std::size_t valid, bool want_point_voxel) {
   const std::size_t n = points.size();
-  buffer<voxel_key, M> keys(policy, n);
+  buffer<std::uint64_t, M> keys(policy, n);
   buffer<std::uint32_t, M> ids(policy, n);
   auto kv = keys.view();
   auto iv = ids.view();
   for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
     voxel_key k{~std::uint64_t(0)};  // skipped points sort to the end
     voxel_of(points[i], voxel_size, k);
-    kv[i] = k;
+    kv[i] = k.bits;
     iv[i] = static_cast<std::uint32_t>(i);
   });
   sort_by_key(policy, keys, ids);
   buffer<voxel_accumulator, M> offsets(policy, valid);
   auto ov = offsets.view();
   for_each_index(policy, valid, [=] DISC_HD(std::size_t j) {
-    vec3f d = points[iv[j]] - kv[j].corner(voxel_size);
+    vec3f d = points[iv[j]] - voxel_key{kv[j]}.corner(voxel_size);
     ov[j] = {d.x, d.y, d.z, 1};
   });
-  buffer<voxel_key, M> unique_keys(policy, valid);
+  buffer<std::uint64_t, M> unique_keys(policy, valid);
   buffer<voxel_accumulator, M> sums(policy, valid);
   std::size_t u = reduce_by_key(policy, keys.view().first(valid), offsets, unique_keys, sums);
   voxel_outputs<M> out;
-  finish_voxels(policy, view<const voxel_key>(unique_keys.view().first(u)),
+  finish_voxels(policy, view<const std::uint64_t>(unique_keys.view().first(u)),
                 view<const voxel_accumulator>(sums.view().first(u)), {}, voxel_size, out);
   if (want_point_voxel) {
     out.point_voxel = buffer<std::uint32_t, M>(policy, n);
@@ -150,13 +154,16 @@ voxel_outputs<M> voxelize_by_hash(const P& policy, view<const vec3f> points, flo
     atomic_fetch_add(a.n, 1u);
   });
   auto [map_keys, map_index] = map.retrieve_all(policy);
-  buffer<voxel_key, M> by_index(policy, u);
-  scatter(policy, map_keys, map_index, by_index);
+  buffer<std::uint64_t, M> by_index(policy, u);
+  auto bv = by_index.view();
+  auto mk = map_keys.view();
+  auto mi = map_index.view();
+  for_each_index(policy, u, [=] DISC_HD(std::size_t j) { bv[mi[j]] = mk[j].bits; });
   buffer<std::uint32_t, M> order(policy, u);
   sequence(policy, order);
   sort_by_key(policy, by_index, order);
   voxel_outputs<M> out;
-  finish_voxels(policy, view<const voxel_key>(by_index.view()),
+  finish_voxels(policy, view<const std::uint64_t>(by_index.view()),
                 view<const voxel_accumulator>(sums.view()), view<const std::uint32_t>(order.view()),
                 voxel_size, out);
   if (want_point_voxel) {

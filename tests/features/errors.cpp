@@ -66,13 +66,77 @@ TEMPLATE_TEST_CASE("features reject bad inputs with named errors", "[features]",
   REQUIRE(q[1].quality == 0.0f);
   REQUIRE(std::isfinite(q[0].quality));
 
+  // Bank inputs live in the policy's memory: a std::vector given to a disc::cuda bank would be
+  // read by a kernel (an illegal address on a GPU without HMM).
   disc::feature_bank<disc::memory_space_t<TestType>> bank(policy, 3);
-  require_disc_error([&] { bank.append(policy, f, std::vector<float>(4)); }, "non-finite");
-  require_disc_error([&] { bank.append(policy, g, std::vector<float>(2)); }, "were expected");
-  require_disc_error([&] { bank.append(policy, g, std::vector<float>{-1.0f}); }, "negative");
+  auto q4 = disc::to_buffer(policy, std::vector<float>(4));
+  auto q2 = disc::to_buffer(policy, std::vector<float>(2));
+  auto q_neg = disc::to_buffer(policy, std::vector<float>{-1.0f});
+  require_disc_error([&] { bank.append(policy, nan_b, q4); }, "non-finite");
+  require_disc_error([&] { bank.append(policy, gb, q2); }, "were expected");
+  require_disc_error([&] { bank.append(policy, gb, q_neg); }, "negative");
+  REQUIRE(bank.size() == 0);
   require_disc_error([&] { disc::feature_bank<disc::memory_space_t<TestType>> zero(policy, 0); },
                      "channels must be > 0");
+
+  // Coverage of a finer grid names patches this grid does not have.
+  auto fine = disc::compute_coverage(policy, disc::patch_layout{4, 4, 8, 8},
+                                     disc::mask_set{tb.view(), {}, 2, 8, 8});
+  require_disc_error([&] { disc::pool_masks(policy, grid, fine); },
+                     "disc::pool_masks: 12 coverage entries name patches outside");
+
+  // Geometry offsets that end past the voxels would make the quality kernel read past them.
+  auto off = disc::to_buffer(policy, std::vector<std::uint32_t>{0, 1, 3});
+  auto rays = disc::to_buffer(policy, std::vector<float>(6, 1.0f));
+  require_disc_error(
+      [&] {
+        disc::view_quality(policy, grid, p,
+                           disc::segment_geometry{off.view(), rays.view(), rays.view()});
+      },
+      "disc::view_quality: geometry offsets must be nondecreasing");
 }
+
+#if DISC_HAS_CUDA
+TEST_CASE("features reject memory the policy cannot reach", "[features][cuda]") {
+  disc::cuda c;
+  disc::host h;
+  std::vector<float> f(2 * 2 * 3, 1.0f), g(3, 1.0f), q(4, 0.5f);
+  auto fb = disc::to_buffer(c, f);
+  auto gb = disc::to_buffer(c, g);
+  disc::patch_grid<float> host_grid{f, g, 2, 2, 3, 8, 8};
+  disc::patch_grid<float> device_grid{fb.view(), gb.view(), 2, 2, 3, 8, 8};
+  disc::buffer<float, disc::device_memory> d(c, 4);
+  std::vector<float> host_d(4);
+  require_disc_error([&] { disc::distinctiveness(c, host_grid, d); },
+                     "disc::distinctiveness: features is in host memory");
+  require_disc_error([&] { disc::distinctiveness(c, device_grid, host_d); },
+                     "disc::distinctiveness: out is in host memory");
+  require_disc_error([&] { disc::distinctiveness(h, device_grid, host_d); },
+                     "disc::distinctiveness: features is in device memory");
+  std::vector<std::int32_t> lab(64, 1);
+  require_disc_error(
+      [&] {
+        disc::pool_masks(c, device_grid, disc::mask_set{lab, {}, 1, 8, 8});
+      },
+      "disc::mask_coverage: labels is in host memory");
+  disc::feature_bank<disc::device_memory> bank(c, 3);
+  require_disc_error([&] { bank.append(c, f, disc::to_buffer(c, q)); },
+                     "disc::feature_bank::append: features is in host memory");
+  require_disc_error([&] { bank.append(c, fb, q); },
+                     "disc::feature_bank::append: qualities is in host memory");
+  bank.append(c, fb, disc::to_buffer(c, q));
+  std::vector<std::uint32_t> ids{0};
+  require_disc_error([&] { bank.erase(c, ids); },
+                     "disc::feature_bank::erase: ids is in host memory");
+  std::vector<float> text(3, 1.0f);
+  require_disc_error(
+      [&] { disc::cosine_scores(c, bank, text, disc::buffer<float, disc::device_memory>(c, 4)); },
+      "disc::cosine_scores: text is in host memory");
+  // Nothing above reached a kernel: the stream is still healthy.
+  c.synchronize();
+  REQUIRE(bank.size() == 4);
+}
+#endif
 
 TEST_CASE("half conversions round to nearest even", "[features]") {
   const float cases[] = {0.0f, -0.0f, 1.0f, -2.5f, 65504.0f, 1e-7f, 6.1e-5f, 0.1f, 3.14159f};

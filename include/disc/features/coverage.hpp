@@ -61,6 +61,8 @@ void validate_masks(const P& policy, const mask_set& masks, std::string_view whe
               + " pixels were expected");
   require(masks.count == 0 || !masks.labels.empty() || !masks.binary.empty(), where,
           std::to_string(masks.count) + " masks but neither labels nor binary masks");
+  detail::require_accessible(policy, masks.labels, where, "labels");
+  detail::require_accessible(policy, masks.binary, where, "binary");
   if (masks.labels.empty()) return;
   const auto n = static_cast<std::int32_t>(masks.count);
   const std::size_t bad =

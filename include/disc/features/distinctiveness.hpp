@@ -50,6 +50,7 @@ void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
   const std::size_t patches = grid.patch_count();
   const std::size_t channels = grid.channels;
   detail::require_equal_sizes(out.size(), patches, where, "out", "the grid's patches");
+  detail::require_accessible(policy, out, where, "out");
 
   buffer<float, memory_space_t<P>> mean(policy, channels);
   detail::channel_means(policy, grid.features, patches, mean.view());

@@ -132,7 +132,20 @@ pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>&
   require(d.empty() || d.size() == grid.patch_count(), where,
           "d has " + std::to_string(d.size()) + " values but the grid has "
               + std::to_string(grid.patch_count()) + " patches");
+  detail::require_accessible(policy, d, where, "d");
   require(cov.offsets.size() == std::size_t{cov.count} + 1, where, "coverage has no offsets");
+  require(cov.entries <= cov.patch.size() && cov.entries <= cov.pixels.size()
+              && cov.entries <= cov.coverage.size(),
+          where, "coverage holds fewer entries than it claims");
+  // The pooling kernels index the grid and d by the coverage's patch indices: coverage of a
+  // finer grid would read past both.
+  const auto patches = static_cast<std::uint32_t>(grid.patch_count());
+  const std::size_t foreign =
+      count_if(policy, view<const std::uint32_t>(cov.patch.view()).first(cov.entries),
+               [=] DISC_HD(std::uint32_t q) { return q >= patches; });
+  require(foreign == 0, where,
+          std::to_string(foreign) + " coverage entries name patches outside the grid's "
+              + std::to_string(patches) + " (coverage of another grid?)");
   using M = memory_space_t<P>;
   pooled_masks<M> out;
   out.count = cov.count;

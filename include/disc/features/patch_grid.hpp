@@ -7,6 +7,7 @@
 // not divide H, and a coverage fraction is an exact pixel count over the patch's pixel count.
 #pragma once
 
+#include <disc/core/detail/accessible.hpp>
 #include <disc/core/error.hpp>
 #include <disc/core/execution.hpp>
 #include <disc/core/numeric.hpp>
@@ -119,11 +120,13 @@ void validate(const P& policy, const patch_grid<T>& grid, std::string_view where
           "features has " + std::to_string(grid.features.size()) + " values but "
               + std::to_string(grid.rows) + " x " + std::to_string(grid.cols) + " x "
               + std::to_string(grid.channels) + " = " + std::to_string(want) + " were expected");
+  detail::require_accessible(policy, grid.features, where, "features");
   detail::require_finite(policy, grid.features, where, "features");
   if (need_global) {
     require(grid.global_embedding.size() == grid.channels, where,
             "global_embedding has " + std::to_string(grid.global_embedding.size())
                 + " values but the grid has C = " + std::to_string(grid.channels));
+    detail::require_accessible(policy, grid.global_embedding, where, "global_embedding");
     detail::require_finite(policy, grid.global_embedding, where, "global_embedding");
   }
 }

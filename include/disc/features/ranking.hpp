@@ -53,6 +53,9 @@ void cosine_scores(const P& policy, view<const T> features, std::uint32_t channe
               + " instances x " + std::to_string(t) + " queries were expected");
   require(n < (1u << 31) && t < (1u << 31) && channels < (1u << 31), where,
           "dimensions must be < 2^31");
+  detail::require_accessible(policy, features, where, "features");
+  detail::require_accessible(policy, text, where, "text");
+  detail::require_accessible(policy, scores, where, "scores");
   detail::require_finite(policy, text, where, "text");
   using M = memory_space_t<P>;
   buffer<float, M> text_inv(policy, t), bank_inv(policy, n), unit_text(policy, text.size());
@@ -90,6 +93,9 @@ void top_k(const P& policy, Scores&& scores_arg, std::size_t instances, std::siz
                               "instances x queries");
   detail::require_equal_sizes(ids.size(), queries * k, where, "ids", "queries x k");
   detail::require_equal_sizes(values.size(), queries * k, where, "values", "queries x k");
+  detail::require_accessible(policy, scores, where, "scores");
+  detail::require_accessible(policy, ids, where, "ids");
+  detail::require_accessible(policy, values, where, "values");
   detail::top_k_columns(policy, scores, instances, queries, k, ids, values);
 }
 
@@ -112,6 +118,10 @@ void best_class(const P& policy, Scores&& scores_arg, std::size_t instances, std
               + std::to_string(classes) + " classes");
   detail::require_equal_sizes(best.size(), instances, where, "best", "instances");
   detail::require_equal_sizes(best_score.size(), instances, where, "best_score", "instances");
+  detail::require_accessible(policy, scores, where, "scores");
+  detail::require_accessible(policy, excluded, where, "excluded");
+  detail::require_accessible(policy, best, where, "best");
+  detail::require_accessible(policy, best_score, where, "best_score");
   for_each_index(policy, instances, [=] DISC_HD(std::size_t i) {
     std::uint32_t arg = no_index;
     float top = -INFINITY;

@@ -68,11 +68,14 @@ void similarity_map(const P& policy, const patch_grid<T>& grid, Text&& text_arg,
   auto out = view<float>(as_view(out_arg));
   validate(policy, grid, where);
   detail::require_equal_sizes(text.size(), grid.channels, where, "text", "the grid's channels");
+  detail::require_accessible(policy, text, where, "text");
   detail::require_finite(policy, text, where, "text");
   const std::size_t patches = grid.patch_count(), c = grid.channels;
   require(d.empty() || d.size() == patches, where, "d must be empty or hold rows * cols values");
+  detail::require_accessible(policy, d, where, "d");
   const std::size_t want = mode == upsampling::none ? patches : grid.layout().pixel_count();
   detail::require_equal_sizes(out.size(), want, where, "out", "the map");
+  detail::require_accessible(policy, out, where, "out");
   const float t_sq = transform_reduce(
       policy, c, [=] DISC_HD(std::size_t i) { return text[i] * text[i]; }, 0.0f);
   require(t_sq > 0.0f, where, "text has zero length");

@@ -54,7 +54,9 @@ DISC_HD inline float facing(const float* r, const float* n) {
   return c > 0.0f ? c : 0.0f;
 }
 
-inline void validate_geometry(const segment_geometry& g, std::uint32_t count, const char* where) {
+template <execution_policy P>
+void validate_geometry(const P& policy, const segment_geometry& g, std::uint32_t count,
+                       const char* where) {
   if (g.offsets.empty() && g.rays.empty() && g.normals.empty()) return;
   require(g.offsets.size() == std::size_t{count} + 1, where,
           "geometry offsets has " + std::to_string(g.offsets.size()) + " values but "
@@ -62,14 +64,31 @@ inline void validate_geometry(const segment_geometry& g, std::uint32_t count, co
   require(g.rays.size() == g.normals.size() && g.rays.size() % 3 == 0, where,
           "geometry rays (" + std::to_string(g.rays.size()) + ") and normals ("
               + std::to_string(g.normals.size()) + ") must be equal multiples of 3");
+  require_accessible(policy, g.offsets, where, "geometry offsets");
+  require_accessible(policy, g.rays, where, "geometry rays");
+  require_accessible(policy, g.normals, where, "geometry normals");
+  // The quality kernel reads rays and normals at every offset: a decreasing pair or a last
+  // offset other than the voxel count would read outside them.
+  const auto off = g.offsets;
+  const auto voxels = static_cast<std::uint32_t>(g.rays.size() / 3);
+  const std::size_t bad = transform_reduce(
+      policy, count + std::size_t{1},
+      [=] DISC_HD(std::size_t k) -> std::size_t {
+        if (k == count) return off[k] != voxels;
+        return off[k] > off[k + 1];
+      },
+      std::size_t{0});
+  require(bad == 0, where,
+          "geometry offsets must be nondecreasing and end at the voxel count "
+              + std::to_string(voxels));
 }
 }  // namespace detail
 
 /// The quality factors of every mask of `pooled` (pooled from `grid` with its distinctiveness
-/// map), against `grid.global_embedding`. `geometry.offsets` must be nondecreasing and end at
-/// rays.size() / 3 (the offsets are not scanned). Throws `disc::error` ("disc::view_quality:
-/// ...") on an invalid grid or global embedding (wrong size, non-finite or zero), pooled
-/// features of another channel count, or inconsistent geometry sizes. Blocks.
+/// map), against `grid.global_embedding`. Throws `disc::error` ("disc::view_quality: ...") on an
+/// invalid grid or global embedding (wrong size, non-finite or zero), pooled features of another
+/// channel count, inconsistent geometry sizes, or geometry offsets that decrease or do not end
+/// at rays.size() / 3. Blocks.
 template <execution_policy P, feature_scalar T>
 buffer<quality_factors, memory_space_t<P>> view_quality(
     const P& policy, const patch_grid<T>& grid, const pooled_masks<memory_space_t<P>>& pooled,
@@ -79,7 +98,7 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
   require(pooled.channels == grid.channels, where,
           "pooled features have " + std::to_string(pooled.channels) + " channels but the grid "
               + std::to_string(grid.channels));
-  detail::validate_geometry(geometry, pooled.count, where);
+  detail::validate_geometry(policy, geometry, pooled.count, where);
   const auto g = grid.global_embedding;
   const float g_sq = transform_reduce(
       policy, g.size(), [=] DISC_HD(std::size_t c) { return to_float(g[c]) * to_float(g[c]); },

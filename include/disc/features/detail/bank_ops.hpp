@@ -30,6 +30,8 @@ void check_observations(const P& policy, view<const U> f, view<const float> q, s
   require(f.size() == q.size() * channels, where,
           "features has " + std::to_string(f.size()) + " values but " + std::to_string(q.size())
               + " rows of " + std::to_string(channels) + " channels were expected");
+  require_accessible(policy, f, where, "features");
+  require_accessible(policy, q, where, "qualities");
   require_finite(policy, f, where, "features");
   const std::size_t bad =
       count_if(policy, q, [] DISC_HD(float x) { return !(x >= 0.0f && x - x == 0.0f); });
@@ -39,6 +41,7 @@ void check_observations(const P& policy, view<const U> f, view<const float> q, s
 template <execution_policy P>
 void require_in_range(const P& policy, std::size_t size, view<const std::uint32_t> ids,
                       const char* where, const char* name) {
+  require_accessible(policy, ids, where, name);
   const auto n = static_cast<std::uint32_t>(size);
   const std::size_t bad = count_if(policy, ids, [=] DISC_HD(std::uint32_t i) { return i >= n; });
   require(bad == 0, where,

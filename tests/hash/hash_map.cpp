@@ -58,6 +58,12 @@ void check_find(const P& policy, Map& map, const std::unordered_map<K, V>& want,
     mismatches += got[i] != expected;
   }
   REQUIRE(mismatches == 0);
+  disc::buffer<std::uint8_t, disc::memory_space_t<P>> present(policy, keys.size());
+  map.contains(policy, dk, present);
+  auto got_present = disc::to_host(policy, present);
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    mismatches += got_present[i] != (want.count(keys[i]) ? 1 : 0);
+  REQUIRE(mismatches == 0);
   REQUIRE(map.size(policy) == want.size());
 }
 

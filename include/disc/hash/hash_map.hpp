@@ -176,7 +176,7 @@ class hash_map {
     detail::require_accessible(policy, values, "disc::hash_map::find", "values");
     ref_type r = ref();
     for_each_index(policy, keys.size(),
-                   [=] DISC_HD(std::size_t i) { values[i] = r.find(keys[i]); });
+                   [=] DISC_HD(std::size_t i) { values[i] = r.find_unsynchronized(keys[i]); });
   }
 
   /// out[i] = 1 when keys[i] is present, else 0.
@@ -188,8 +188,9 @@ class hash_map {
     detail::require_accessible(policy, keys, "disc::hash_map::contains", "keys");
     detail::require_accessible(policy, out, "disc::hash_map::contains", "out");
     ref_type r = ref();
-    for_each_index(policy, keys.size(),
-                   [=] DISC_HD(std::size_t i) { out[i] = r.contains(keys[i]) ? 1 : 0; });
+    for_each_index(policy, keys.size(), [=] DISC_HD(std::size_t i) {
+      out[i] = r.contains_unsynchronized(keys[i]) ? 1 : 0;
+    });
   }
 
   /// Erases the keys (absent ones are ignored); returns how many were erased.

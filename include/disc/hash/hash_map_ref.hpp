@@ -76,6 +76,21 @@ class hash_map_ref {
   }
   DISC_HD bool contains(const K& key) const { return locate(key) != nullptr; }
 
+  /// find for callers that know no thread writes the table meanwhile (bulk find and contains run
+  /// in calls of their own): whole slots are read with plain loads, which L1 can serve, rather
+  /// than with atomics that go to L2.
+  DISC_HD V find_unsynchronized(const K& key) const {
+    if (capacity_ == 0) return sentinels_.empty_value;
+    probe_sequence p = Probing::start(hash_(key), capacity_ - 1);
+    for (std::size_t i = 0; i < capacity_; ++i, p.advance()) {
+      const slot_type s = slots_[p.position];
+      if (detail::bit_equal(s.key, key)) return s.value;
+      if (detail::bit_equal(s.key, sentinels_.empty_key)) break;
+    }
+    return sentinels_.empty_value;
+  }
+  DISC_HD bool contains_unsynchronized(const K& key) const { return locate_unsynchronized(key); }
+
   /// Inserts (key, value) unless the key is present (then its value is kept).
   DISC_HD insert_status insert(const K& key, const V& value) const {
     return counted(insert_uncounted(key, value));
@@ -143,6 +158,29 @@ class hash_map_ref {
     return st;
   }
 
+  /// The key of slot `s` for probing. On the device a plain load, which L1 may serve stale: that is
+  /// safe because a slot only ever moves from empty to locked to its key (erase runs in calls of
+  /// its own), so a stale empty is corrected by the CAS that follows, a stale locked by the
+  /// atomic wait, and any other key is final. The host reads atomically (a plain move on x86).
+  DISC_HD K peek_key(const slot_type& s) const {
+#if defined(__CUDA_ARCH__)
+    return s.key;
+#else
+    return atomic_load(const_cast<K&>(s.key));
+#endif
+  }
+
+  DISC_HD bool locate_unsynchronized(const K& key) const {
+    if (capacity_ == 0) return false;
+    probe_sequence p = Probing::start(hash_(key), capacity_ - 1);
+    for (std::size_t i = 0; i < capacity_; ++i, p.advance()) {
+      const K k = slots_[p.position].key;
+      if (detail::bit_equal(k, key)) return true;
+      if (detail::bit_equal(k, sentinels_.empty_key)) return false;
+    }
+    return false;
+  }
+
   /// Waits out a concurrent writer of slot `s` and returns its settled key.
   DISC_HD K settled_key(slot_type& s) const {
     K k = atomic_load(s.key);
@@ -178,7 +216,10 @@ class hash_map_ref {
     probe_sequence p = Probing::start(hash_(key), capacity_ - 1);
     for (std::size_t i = 0; i < capacity_; ++i, p.advance()) {
       slot_type& s = slots_[p.position];
-      K k = settled_key(s);
+      K k = peek_key(s);
+      if (detail::bit_equal(k, key) || detail::bit_equal(k, sentinels_.locked_key)) {
+        k = settled_key(s);
+      }
       if (detail::bit_equal(k, sentinels_.empty_key)) {
         k = atomic_cas(s.key, sentinels_.empty_key, sentinels_.locked_key);
         if (detail::bit_equal(k, sentinels_.empty_key)) {

@@ -1,4 +1,9 @@
-// The umbrella header: every public disc module.
+// The umbrella header: every public disc module except disc/io.hpp, whose depth-image reader
+// links libstb (include it explicitly). Under nvcc, link disc::disc_cuda (cuBLAS for features).
 #pragma once
 
 #include <disc/core.hpp>
+#include <disc/features.hpp>
+#include <disc/hash.hpp>
+#include <disc/spatial.hpp>
+#include <disc/voxel.hpp>

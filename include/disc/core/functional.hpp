@@ -5,10 +5,10 @@
 
 namespace disc {
 
-/// a + b.
+/// a + b (of the usual arithmetic type, so a reduction may sum bytes into a std::size_t).
 struct plus {
-  template <class T>
-  DISC_HD constexpr T operator()(const T& a, const T& b) const {
+  template <class T, class U>
+  DISC_HD constexpr auto operator()(const T& a, const U& b) const -> decltype(a + b) {
     return a + b;
   }
 };

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/hash/hash_map_ref.hpp>
@@ -21,17 +22,17 @@ std::size_t first_reserved_key(const P& policy, view<const K> keys, hash_map_sen
       ~std::size_t(0), minimum{});
 }
 
-/// Runs op(ref, i) for i in [0, n) and returns how many reported `inserted`. The count comes
-/// from the reduction rather than a contended atomic; both backends' reductions evaluate each
-/// element exactly once, which the side effect relies on.
+/// Runs op(ref, i) for i in [0, n) and returns how many reported `inserted`. Each insert runs
+/// as its own loop iteration (one GPU thread each, for the most requests in flight) and leaves a
+/// flag; the count is a reduction of the flags, so no thread contends on a shared counter.
 template <class P, class Ref, class Op>
 std::size_t count_inserted(const P& policy, Ref r, std::size_t n, Op op) {
-  return transform_reduce(
-      policy, n,
-      [=] DISC_HD(std::size_t i) -> std::size_t {
-        return op(r, i) == insert_status::inserted ? 1 : 0;
-      },
-      std::size_t{0});
+  buffer<std::uint8_t, memory_space_t<P>> inserted(policy, n);
+  auto flags = inserted.view();
+  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+    flags[i] = op(r, i) == insert_status::inserted ? 1 : 0;
+  });
+  return reduce(policy, inserted, std::size_t{0});
 }
 
 /// Inserts every live entry of `from` into `to` (distinct keys, so no merging is needed).

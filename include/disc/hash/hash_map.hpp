@@ -175,8 +175,11 @@ class hash_map {
     detail::require_accessible(policy, keys, "disc::hash_map::find", "keys");
     detail::require_accessible(policy, values, "disc::hash_map::find", "values");
     ref_type r = ref();
-    for_each_index(policy, keys.size(),
-                   [=] DISC_HD(std::size_t i) { values[i] = r.find_unsynchronized(keys[i]); });
+    for_each_index(policy, keys.size(), [=] DISC_HD(std::size_t i) {
+      if (i + detail::prefetch_distance < keys.size())
+        r.prefetch(keys[i + detail::prefetch_distance]);
+      values[i] = r.find_unsynchronized(keys[i]);
+    });
   }
 
   /// out[i] = 1 when keys[i] is present, else 0.
@@ -262,7 +265,7 @@ class hash_map {
         > options_.max_load_factor * static_cast<double>(capacity())) {
       rehash(policy, capacity_for(counts[0] + keys.size()));
     }
-    std::size_t inserted = detail::count_inserted(policy, ref(), keys.size(), op);
+    std::size_t inserted = detail::count_inserted(policy, ref(), keys, op);
     detail::add_to_counters(policy, counters_.view(), static_cast<std::int64_t>(inserted), 0);
     return inserted;
   }

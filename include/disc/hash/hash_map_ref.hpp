@@ -76,6 +76,19 @@ class hash_map_ref {
   }
   DISC_HD bool contains(const K& key) const { return locate(key) != nullptr; }
 
+  /// Hints the CPU to fetch the home slot of `key` (nothing on the device, whose many threads in
+  /// flight hide memory latency already). Bulk calls prefetch a few keys ahead: a table beyond
+  /// the CPU caches is otherwise probed one cache miss at a time.
+  DISC_HD void prefetch(const K& key) const {
+#if !defined(__CUDA_ARCH__)
+    if (capacity_ != 0) {
+      __builtin_prefetch(&slots_[Probing::start(hash_(key), capacity_ - 1).position]);
+    }
+#else
+    (void)key;
+#endif
+  }
+
   /// find for callers that know no thread writes the table meanwhile (bulk find and contains run
   /// in calls of their own): whole slots are read with plain loads, which L1 can serve, rather
   /// than with atomics that go to L2.
@@ -89,7 +102,9 @@ class hash_map_ref {
     }
     return sentinels_.empty_value;
   }
-  DISC_HD bool contains_unsynchronized(const K& key) const { return locate_unsynchronized(key); }
+  DISC_HD bool contains_unsynchronized(const K& key) const {
+    return locate_unsynchronized(key);
+  }
 
   /// Inserts (key, value) unless the key is present (then its value is kept).
   DISC_HD insert_status insert(const K& key, const V& value) const {
@@ -149,8 +164,12 @@ class hash_map_ref {
   }
 
   /// True when slot `i` holds a key (not empty, erased or being written).
-  DISC_HD bool is_live(std::size_t i) const { return !sentinels_.is_reserved(slots_[i].key); }
-  DISC_HD const slot_type& slot(std::size_t i) const { return slots_[i]; }
+  DISC_HD bool is_live(std::size_t i) const {
+    return !sentinels_.is_reserved(slots_[i].key);
+  }
+  DISC_HD const slot_type& slot(std::size_t i) const {
+    return slots_[i];
+  }
 
  private:
   DISC_HD insert_status counted(insert_status st) const {

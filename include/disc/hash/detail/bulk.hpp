@@ -13,6 +13,10 @@
 
 namespace disc::detail {
 
+/// How many keys ahead the bulk loops prefetch home slots on the host (a few cache-miss
+/// latencies' worth of probes).
+inline constexpr std::size_t prefetch_distance = 16;
+
 /// The index of the first key equal to a reserved sentinel, or ~0 when there is none.
 template <class P, class K, class V>
 std::size_t first_reserved_key(const P& policy, view<const K> keys, hash_map_sentinels<K, V> s) {
@@ -25,11 +29,13 @@ std::size_t first_reserved_key(const P& policy, view<const K> keys, hash_map_sen
 /// Runs op(ref, i) for i in [0, n) and returns how many reported `inserted`. Each insert runs
 /// as its own loop iteration (one GPU thread each, for the most requests in flight) and leaves a
 /// flag; the count is a reduction of the flags, so no thread contends on a shared counter.
-template <class P, class Ref, class Op>
-std::size_t count_inserted(const P& policy, Ref r, std::size_t n, Op op) {
+template <class P, class Ref, class K, class Op>
+std::size_t count_inserted(const P& policy, Ref r, view<const K> keys, Op op) {
+  const std::size_t n = keys.size();
   buffer<std::uint8_t, memory_space_t<P>> inserted(policy, n);
   auto flags = inserted.view();
   for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+    if (i + prefetch_distance < n) r.prefetch(keys[i + prefetch_distance]);
     flags[i] = op(r, i) == insert_status::inserted ? 1 : 0;
   });
   return reduce(policy, inserted, std::size_t{0});

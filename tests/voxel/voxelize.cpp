@@ -1,10 +1,13 @@
 // disc::voxelize against a brute-force std::map of floor(p / s), for both methods and backends.
 #include "../support/test_support.hpp"
 
+#include <disc/io/depth_image.hpp>
+#include <disc/io/trajectory.hpp>
 #include <disc/voxel.hpp>
 
 #include <cmath>
 #include <map>
+#include <string>
 
 namespace voxelize_test {
 
@@ -140,3 +143,20 @@ TEST_CASE("host and cuda voxelize give the same voxels", "[voxel][cuda]") {
           == disc::to_host(disc::cuda{}, dev.point_voxel));
 }
 #endif
+
+TEMPLATE_TEST_CASE("voxelize matches brute force on real Replica and 7-Scenes frames", "[voxel]",
+                   DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  const std::string root = DISC_TEST_DATA_DIR;
+  auto replica = disc::io::read_depth_png(root + "/replica_room0/results/depth000000.png", 6553.5f);
+  auto replica_pose = disc::io::read_poses(root + "/replica_room0/traj.txt").at(3);
+  auto points = disc::io::backproject(replica, 600.0f, 600.0f, 599.5f, 339.5f, replica_pose);
+  REQUIRE(points.size() > 500'000);
+  check(policy, points, 0.025f, disc::voxelize_method::sort);
+  check(policy, points, 0.05f, disc::voxelize_method::hash);
+  auto seven =
+      disc::io::read_depth_png(root + "/7scenes_subset/frame-000000.depth.png", 1000.0f, 65535);
+  auto seven_pose = disc::io::read_poses(root + "/7scenes_subset/frame-000000.pose.txt").at(0);
+  auto seven_points = disc::io::backproject(seven, 585.0f, 585.0f, 320.0f, 240.0f, seven_pose);
+  check(policy, seven_points, 0.025f, disc::voxelize_method::automatic);
+}

@@ -91,37 +91,20 @@ void hash_find_misses(benchmark::State& state, const P& policy) {
 
 /// 2^21 slots on every backend; 2^26 slots only where the table is on the GPU (the 2-core host
 /// would take minutes per case).
-template <class P>
-void loads(benchmark::internal::Benchmark* b) {
+auto loads = [](benchmark::internal::Benchmark* b, const auto& policy) {
+  constexpr bool on_gpu = disc::is_cuda_policy_v<std::remove_cvref_t<decltype(policy)>>;
   for (int load : {50, 80, 90})
     b->Args({21, load});
-  if (disc::is_cuda_policy_v<P>)
+  if (on_gpu)
     for (int load : {50, 80, 90})
       b->Args({26, load});
-  b->Iterations(disc::is_cuda_policy_v<P> ? 20 : 3);
-}
+  b->Iterations(on_gpu ? 20 : 3);
+};
 
-template <class F>
-int register_hash(const char* name, F f) {
-  auto add = [&](auto policy, const char* backend) {
-    auto* b = benchmark::RegisterBenchmark((std::string(name) + "/" + backend).c_str(),
-                                           [f, policy](benchmark::State& s) { f(s, policy); });
-    loads<decltype(policy)>(b->UseManualTime()->Unit(benchmark::kMillisecond));
-  };
-  add(disc::host{}, "host");
-#if DISC_HAS_CUDA
-  add(disc::cuda{}, "cuda");
-#endif
-  return 0;
-}
-
-#define DISC_HASH_BENCH(fn)                           \
-  [[maybe_unused]] static const int fn##_registered = \
-      register_hash(#fn, [](benchmark::State& s, const auto& p) { fn(s, p); })
-DISC_HASH_BENCH(hash_insert);
-DISC_HASH_BENCH(hash_find_hits);
-DISC_HASH_BENCH(hash_find_misses);
-DISC_HASH_BENCH(hash_insert_or_apply);
+DISC_BENCH_BACKENDS(hash_insert, loads);
+DISC_BENCH_BACKENDS(hash_find_hits, loads);
+DISC_BENCH_BACKENDS(hash_find_misses, loads);
+DISC_BENCH_BACKENDS(hash_insert_or_apply, loads);
 
 /// The host reference: std::unordered_map, reserved, single-threaded insert and find.
 void std_unordered_map_insert_find(benchmark::State& state) {

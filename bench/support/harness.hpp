@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <string>
+#include <type_traits>
 
 namespace disc_bench {
 
@@ -62,13 +63,20 @@ const char* backend_name() {
 namespace disc_bench {
 
 /// Registers `f(state, policy)` as "name/host" and, in a CUDA build, "name/cuda", both with
-/// manual time in milliseconds; `configure(benchmark*)` adds arguments to each.
+/// manual time in milliseconds; `configure(benchmark*)` or `configure(benchmark*, policy)` adds
+/// arguments to each.
 template <class F, class Configure>
 int register_backends(const char* name, F f, Configure configure) {
   auto add = [&](auto policy, const char* backend) {
     auto* b = benchmark::RegisterBenchmark((std::string(name) + "/" + backend).c_str(),
                                            [f, policy](benchmark::State& s) { f(s, policy); });
-    configure(b->UseManualTime()->Unit(benchmark::kMillisecond));
+    b->UseManualTime()->Unit(benchmark::kMillisecond);
+    if constexpr (std::is_invocable_v<Configure, benchmark::internal::Benchmark*,
+                                      decltype(policy)>) {
+      configure(b, policy);  // arguments that depend on the backend
+    } else {
+      configure(b);
+    }
   };
   add(disc::host{}, "host");
 #if DISC_HAS_CUDA

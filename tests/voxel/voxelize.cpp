@@ -97,6 +97,14 @@ TEMPLATE_TEST_CASE("voxelize matches brute force on random, duplicate and bounda
     check(policy, {{0.5f, 0.5f, 0.5f}}, 0.1f, method);
     check(policy, random_cloud(200'000, 1, 1.0f), 0.025f, method);
     check(policy, random_cloud(50'000, 2, 1000.0f), 7.0f, method);  // far from the origin
+    // Bounds of more than 2^32 cells: the sort path falls back from 32-bit frame codes to keys.
+    std::vector<disc::vec3f> wide;
+    auto coords = disc_test::random_integers<std::int32_t>(60'000, 4, -1'000'000, 1'000'000);
+    for (std::size_t i = 0; i + 2 < coords.size(); i += 3)
+      wide.push_back({coords[i] + 0.5f, coords[i + 1] * 1.0f, coords[i + 2] - 0.25f});
+    wide.push_back({-1.0e6f, -1.0e6f, -1.0e6f});
+    wide.push_back({1.0e6f, 1.0e6f, 1.0e6f});
+    check(policy, wide, 1.0f, method);
     std::vector<disc::vec3f> dup(10'000, disc::vec3f{-3.0f, 2.0f, 1.0f});
     check(policy, dup, 0.05f, method);
     std::vector<disc::vec3f> grid_points;  // exactly on voxel faces, both signs

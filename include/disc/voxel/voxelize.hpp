@@ -60,9 +60,18 @@ voxel_grid<memory_space_t<P>> voxelize(const P& policy, Points&& points_arg, flo
   if (method == voxelize_method::automatic) {
     method = is_cuda_policy_v<P> ? voxelize_method::sort : voxelize_method::hash;
   }
-  auto out = method == voxelize_method::sort
-                 ? detail::voxelize_by_sort(policy, points, voxel_size, valid, options.point_voxel)
-                 : detail::voxelize_by_hash(policy, points, voxel_size, valid, options.point_voxel);
+  auto out = [&] {
+    if (method == voxelize_method::hash) {
+      return detail::voxelize_by_hash(policy, points, voxel_size, valid, options.point_voxel);
+    }
+    if (detail::frame_key_code::fits(c.lo, c.hi)) {
+      const detail::frame_key_code code{c.lo, static_cast<std::uint32_t>(c.hi.y - c.lo.y + 1),
+                                        static_cast<std::uint32_t>(c.hi.z - c.lo.z + 1)};
+      return detail::voxelize_by_sort(policy, points, voxel_size, valid, options.point_voxel, code);
+    }
+    return detail::voxelize_by_sort(policy, points, voxel_size, valid, options.point_voxel,
+                                    detail::full_key_code{});
+  }();
   return {std::move(out.keys),        std::move(out.counts), std::move(out.centroids),
           std::move(out.point_voxel), c.non_finite,          voxel_size};
 }

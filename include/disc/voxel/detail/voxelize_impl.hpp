@@ -22,14 +22,20 @@ struct voxel_accumulator {
   }
 };
 
-/// Counts non-finite points and finds the first finite point whose voxel is out of range.
+/// Counts non-finite points, finds the first finite point whose voxel is out of range, and bounds
+/// the voxel coordinates of the others.
 struct point_census {
   std::uint64_t non_finite = 0;
   std::uint64_t first_out_of_range = ~std::uint64_t(0);
+  vec3<std::int32_t> lo{voxel_key::max_coordinate, voxel_key::max_coordinate,
+                        voxel_key::max_coordinate};
+  vec3<std::int32_t> hi{voxel_key::min_coordinate, voxel_key::min_coordinate,
+                        voxel_key::min_coordinate};
   DISC_HD friend point_census operator+(point_census a, point_census b) {
-    return {a.non_finite + b.non_finite, a.first_out_of_range < b.first_out_of_range
-                                             ? a.first_out_of_range
-                                             : b.first_out_of_range};
+    return {
+        a.non_finite + b.non_finite,
+        a.first_out_of_range < b.first_out_of_range ? a.first_out_of_range : b.first_out_of_range,
+        min(a.lo, b.lo), max(a.hi, b.hi)};
   }
 };
 
@@ -40,11 +46,50 @@ point_census census(const P& policy, view<const vec3f> points, float voxel_size)
       [=] DISC_HD(std::size_t i) {
         voxel_key k;
         voxel_status st = voxel_of(points[i], voxel_size, k);
-        return point_census{st == voxel_status::non_finite ? 1u : 0u,
-                            st == voxel_status::out_of_range ? i : ~std::uint64_t(0)};
+        point_census c;
+        c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
+        c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
+        if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
+        return c;
       },
       point_census{}, plus{});
 }
+
+/// Voxel keys as integers ordered like the keys: the key's own 64 bits.
+struct full_key_code {
+  using type = std::uint64_t;
+  static constexpr type skipped = ~type(0);
+  DISC_HD type encode(voxel_key k) const { return k.bits; }
+  DISC_HD voxel_key decode(type c) const { return {c}; }
+};
+
+/// Voxel keys relative to the points' voxel bounds, packed x-major into 32 bits: a frame spans far
+/// fewer than 2^32 cells, and 32-bit keys halve the radix sort's passes.
+struct frame_key_code {
+  using type = std::uint32_t;
+  static constexpr type skipped = ~type(0);
+  vec3<std::int32_t> lo;
+  std::uint32_t ny, nz;  // extents in y and z
+
+  /// The code for the bounds [lo, hi], if their cell count leaves room for `skipped`.
+  static bool fits(vec3<std::int32_t> lo, vec3<std::int32_t> hi) {
+    if (hi.x < lo.x) return false;
+    const std::uint64_t cells = std::uint64_t(hi.x - lo.x + 1) * std::uint64_t(hi.y - lo.y + 1)
+                                * std::uint64_t(hi.z - lo.z + 1);
+    return cells < skipped;
+  }
+  DISC_HD type encode(voxel_key k) const {
+    return (static_cast<type>(k.x() - lo.x) * ny + static_cast<type>(k.y() - lo.y)) * nz
+           + static_cast<type>(k.z() - lo.z);
+  }
+  DISC_HD voxel_key decode(type c) const {
+    const auto z = static_cast<std::int32_t>(c % nz);
+    c /= nz;
+    const auto y = static_cast<std::int32_t>(c % ny);
+    const auto x = static_cast<std::int32_t>(c / ny);
+    return voxel_key::pack(x + lo.x, y + lo.y, z + lo.z);
+  }
+};
 
 /// The outputs both paths fill (see voxel_grid).
 template <class M>
@@ -78,34 +123,39 @@ void finish_voxels(const P& policy, view<const std::uint64_t> keys,
   });
 }
 
-/// Sort path: sort (key bits, point id) pairs, reduce runs of equal keys. Keys are sorted as
-/// integers so that both backends use a radix sort.
-template <class P, class M = memory_space_t<P>>
+/// Sort path: sort (key code, point id) pairs, reduce runs of equal keys. Codes are integers so
+/// that both backends use a radix sort.
+template <class P, class Code, class M = memory_space_t<P>>
 voxel_outputs<M> voxelize_by_sort(const P& policy, view<const vec3f> points, float voxel_size,
-                                  std::size_t valid, bool want_point_voxel) {
+                                  std::size_t valid, bool want_point_voxel, Code code) {
+  using C = typename Code::type;
   const std::size_t n = points.size();
-  buffer<std::uint64_t, M> keys(policy, n);
+  buffer<C, M> keys(policy, n);
   buffer<std::uint32_t, M> ids(policy, n);
   auto kv = keys.view();
   auto iv = ids.view();
   for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    voxel_key k{~std::uint64_t(0)};  // skipped points sort to the end
-    voxel_of(points[i], voxel_size, k);
-    kv[i] = k.bits;
+    voxel_key k;
+    kv[i] = voxel_of(points[i], voxel_size, k) == voxel_status::ok ? code.encode(k)
+                                                                   : Code::skipped;  // sort last
     iv[i] = static_cast<std::uint32_t>(i);
   });
   sort_by_key(policy, keys, ids);
   buffer<voxel_accumulator, M> offsets(policy, valid);
   auto ov = offsets.view();
   for_each_index(policy, valid, [=] DISC_HD(std::size_t j) {
-    vec3f d = points[iv[j]] - voxel_key{kv[j]}.corner(voxel_size);
+    vec3f d = points[iv[j]] - code.decode(kv[j]).corner(voxel_size);
     ov[j] = {d.x, d.y, d.z, 1};
   });
-  buffer<std::uint64_t, M> unique_keys(policy, valid);
+  buffer<C, M> unique_keys(policy, valid);
   buffer<voxel_accumulator, M> sums(policy, valid);
   std::size_t u = reduce_by_key(policy, keys.view().first(valid), offsets, unique_keys, sums);
+  buffer<std::uint64_t, M> bits(policy, u);
+  auto uk = unique_keys.view();
+  auto bv = bits.view();
+  for_each_index(policy, u, [=] DISC_HD(std::size_t j) { bv[j] = code.decode(uk[j]).bits; });
   voxel_outputs<M> out;
-  finish_voxels(policy, view<const std::uint64_t>(unique_keys.view().first(u)),
+  finish_voxels(policy, view<const std::uint64_t>(bits.view()),
                 view<const voxel_accumulator>(sums.view().first(u)), {}, voxel_size, out);
   if (want_point_voxel) {
     out.point_voxel = buffer<std::uint32_t, M>(policy, n);

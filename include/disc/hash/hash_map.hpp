@@ -202,10 +202,8 @@ class hash_map {
     auto keys = as_view(keys_arg);
     detail::require_accessible(policy, keys, "disc::hash_map::erase", "keys");
     ref_type r = ref();
-    std::size_t erased = transform_reduce(
-        policy, keys.size(),
-        [=] DISC_HD(std::size_t i) -> std::size_t { return r.erase_uncounted(keys[i]) ? 1 : 0; },
-        std::size_t{0});
+    std::size_t erased = detail::count_true(
+        policy, keys.size(), [=] DISC_HD(std::size_t i) { return r.erase_uncounted(keys[i]); });
     detail::add_to_counters(policy, counters_.view(), -static_cast<std::int64_t>(erased),
                             static_cast<std::int64_t>(erased));
     return erased;

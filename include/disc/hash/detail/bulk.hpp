@@ -26,19 +26,27 @@ std::size_t first_reserved_key(const P& policy, view<const K> keys, hash_map_sen
       ~std::size_t(0), minimum{});
 }
 
-/// Runs op(ref, i) for i in [0, n) and returns how many reported `inserted`. Each insert runs
-/// as its own loop iteration (one GPU thread each, for the most requests in flight) and leaves a
-/// flag; the count is a reduction of the flags, so no thread contends on a shared counter.
+/// Runs f(i) for i in [0, n), each as its own loop iteration (one GPU thread each, for the most
+/// requests in flight), and returns how many returned true. Each result leaves a flag and the
+/// count is a reduction of the flags: no thread contends on a shared counter, and no reduction
+/// has to evaluate a side-effecting functor exactly once.
+template <class P, class F>
+std::size_t count_true(const P& policy, std::size_t n, F f) {
+  buffer<std::uint8_t, memory_space_t<P>> done(policy, n);
+  auto flags = done.view();
+  for_each_index(policy, n, [=] DISC_HD(std::size_t i) { flags[i] = f(i) ? 1 : 0; });
+  return reduce(policy, done, std::size_t{0});
+}
+
+/// Runs op(ref, i) for every key and returns how many keys were new; the host prefetches the
+/// home slots a few keys ahead.
 template <class P, class Ref, class K, class Op>
 std::size_t count_inserted(const P& policy, Ref r, view<const K> keys, Op op) {
   const std::size_t n = keys.size();
-  buffer<std::uint8_t, memory_space_t<P>> inserted(policy, n);
-  auto flags = inserted.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+  return count_true(policy, n, [=] DISC_HD(std::size_t i) {
     if (i + prefetch_distance < n) r.prefetch(keys[i + prefetch_distance]);
-    flags[i] = op(r, i) == insert_status::inserted ? 1 : 0;
+    return op(r, i) == insert_status::inserted;
   });
-  return reduce(policy, inserted, std::size_t{0});
 }
 
 /// Inserts every live entry of `from` into `to` (distinct keys, so no merging is needed).

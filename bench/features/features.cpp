@@ -103,13 +103,14 @@ void rank_prompts(benchmark::State& state, const P& policy) {
   auto text = disc::to_buffer(policy, gaussian(t * ch, 6));
   disc::buffer<float, M> scores(policy, n * t), vals(policy, t * k), best_s(policy, n);
   disc::buffer<std::uint32_t, M> ids(policy, t * k), best(policy, n);
+  auto rank = [&] {
+    disc::cosine_scores(policy, bank, text, scores);
+    disc::top_k(policy, scores, n, t, k, ids, vals);
+    disc::best_class(policy, scores, n, t, disc::view<const std::uint8_t>{}, best, best_s);
+  };
+  rank();  // warm-up: the first call creates the thread's cuBLAS handle
   disc_bench::timed_loop(
-      state, policy, [] {},
-      [&] {
-        disc::cosine_scores(policy, bank, text, scores);
-        disc::top_k(policy, scores, n, t, k, ids, vals);
-        disc::best_class(policy, scores, n, t, disc::view<const std::uint8_t>{}, best, best_s);
-      });
+      state, policy, [] {}, rank);
 }
 
 DISC_BENCH_BACKENDS(pool_frame, [](benchmark::internal::Benchmark* b) {

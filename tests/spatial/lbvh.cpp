@@ -173,8 +173,7 @@ void check_nearest(const P& policy, const std::vector<disc::aabb<T>>& boxes,
 }
 
 template <class T>
-std::vector<disc::vec3<T>> random_points(std::size_t n, std::uint64_t seed, double lo,
-                                           double hi) {
+std::vector<disc::vec3<T>> random_points(std::size_t n, std::uint64_t seed, double lo, double hi) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(lo, hi);
   std::vector<disc::vec3<T>> out(n);

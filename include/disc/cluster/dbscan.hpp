@@ -1,0 +1,171 @@
+// disc::dbscan: exact DBSCAN of point clouds, many segments per call, on both backends.
+#pragma once
+
+#include <disc/cluster/detail/dbscan_impl.hpp>
+#include <disc/core/detail/accessible.hpp>
+
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace disc {
+
+/// Options of disc::dbscan.
+struct dbscan_options {
+  /// BBQ's rule (BBQ uses 0.9; 0, the default, turns it off): a segment is dropped when its
+  /// largest cluster holds <= min_keep_fraction of the segment's points. In [0, 1].
+  double min_keep_fraction = 0;
+};
+
+/// The result of disc::dbscan. Buffers are in the policy's memory space. Cluster ids are per
+/// segment: 0, 1, 2, ... in order of each cluster's smallest core point index; the global id of
+/// cluster c of segment s is cluster_offset[s] + c.
+template <memory_space M>
+struct dbscan_result {
+  buffer<std::int32_t, M> labels;          ///< per point: cluster id in its segment, -1 noise
+  buffer<std::uint8_t, M> core;            ///< per point: 1 for core points
+  buffer<std::int32_t, M> cluster_count;   ///< per segment: number of clusters
+  buffer<std::int32_t, M> cluster_offset;  ///< per segment + 1: global id of its cluster 0
+  buffer<std::int32_t, M> kept_cluster;    ///< per segment: largest cluster, -1 without any
+  buffer<std::int32_t, M> kept_points;     ///< per segment: points of the kept cluster
+  buffer<std::uint8_t, M> dropped;         ///< per segment: 1 when dropped (see options)
+  buffer<std::int32_t, M> cluster_points;  ///< per global cluster id: points (core + border)
+  std::size_t total_clusters = 0;          ///< clusters of all segments
+
+  [[nodiscard]] std::size_t segments() const noexcept { return cluster_count.size(); }
+};
+
+namespace detail {
+
+/// Host copy of the offsets, checked: n_segments + 1 entries, 0 first, nondecreasing, last = n.
+template <class P, class T>
+std::vector<std::uint32_t> checked_offsets(const P& policy, view<T> offsets, std::size_t n,
+                                           const char* where) {
+  require(!offsets.empty(), where, "segment_offsets needs n_segments + 1 entries, got none");
+  auto host = to_host(policy, offsets);
+  std::vector<std::uint32_t> out(host.size());
+  for (std::size_t s = 0; s < host.size(); ++s) {
+    const auto v = static_cast<std::int64_t>(host[s]);
+    const std::int64_t prev = s == 0 ? 0 : static_cast<std::int64_t>(host[s - 1]);
+    require(s > 0 || v == 0, where, "segment_offsets[0] must be 0, got " + std::to_string(v));
+    require(v >= prev, where,
+            "segment_offsets must be nondecreasing, but entry " + std::to_string(s) + " is "
+                + std::to_string(v) + " after " + std::to_string(prev));
+    out[s] = static_cast<std::uint32_t>(v);
+  }
+  const auto last = static_cast<std::int64_t>(host.back());
+  require(last == static_cast<std::int64_t>(n), where,
+          "segment_offsets must end at the point count " + std::to_string(n) + ", got "
+              + std::to_string(last));
+  return out;
+}
+
+/// Checks the scalar arguments and the points' census; returns the grid's cell side.
+template <class P>
+dbscan_census checked_census(const P& policy, view<const vec3f> points, float eps, int min_points,
+                             const dbscan_options& options, const char* where) {
+  require(std::isfinite(eps) && eps > 0, where,
+          "eps must be positive and finite, got " + std::to_string(eps));
+  require(min_points >= 1, where, "min_points must be >= 1, got " + std::to_string(min_points));
+  require(options.min_keep_fraction >= 0 && options.min_keep_fraction <= 1, where,
+          "min_keep_fraction must lie in [0, 1], got " + std::to_string(options.min_keep_fraction));
+  require(points.size() < std::size_t(std::numeric_limits<std::int32_t>::max()), where,
+          "at most 2^31 - 2 points per call");
+  dbscan_census c = census_cells(policy, points, dbscan_cell_side(eps));
+  require(c.first_non_finite == ~std::uint64_t(0), where,
+          "point " + std::to_string(c.first_non_finite) + " is not finite");
+  require(c.first_out_of_range == ~std::uint64_t(0), where,
+          "point " + std::to_string(c.first_out_of_range)
+              + " lies outside the grid's key range (coordinates / eps beyond [-2^20, 2^20 - 1])");
+  return c;
+}
+
+/// Core flags, labels and cluster offsets of r for n > 0 points (segment ids `seg`).
+template <class P, class M>
+void dbscan_label(const P& policy, view<const vec3f> points, view<const std::uint32_t> seg,
+                  view<const std::uint32_t> offsets, const dbscan_census& census, float eps,
+                  std::uint32_t min_points, dbscan_result<M>& r) {
+  const std::size_t n = points.size();
+  const double eps2 = double(eps) * double(eps);
+  auto grid = build_grid(policy, points, seg, offsets.size() - 1, census, dbscan_cell_side(eps));
+  dbscan_core_flags(policy, grid.ref(), eps2, min_points, r.core.view());
+  buffer<std::uint32_t, M> parent(policy, n);
+  dbscan_unite_cores(policy, grid.ref(), eps2, r.core, parent.view());
+  buffer<std::uint32_t, M> rank(policy, n + 1);
+  dbscan_number(policy, parent, r.core, seg, offsets, rank.view(), r.cluster_offset.view(),
+                r.labels.view());
+  dbscan_borders(policy, grid.ref(), eps2, r.core, r.labels.view());
+}
+
+}  // namespace detail
+
+/// Exact DBSCAN of every segment of `points` in one call: segment s is
+/// points[segment_offsets[s], segment_offsets[s + 1]) (CSR: n_segments + 1 nondecreasing integer
+/// offsets from 0 to points.size(), in the policy's memory space); points of different segments
+/// never connect. A point's neighbours are the points of its segment within distance <= eps,
+/// itself included; it is core with >= min_points neighbours. Clusters are the connected
+/// components of core points; a border point joins the neighbouring core cluster with the
+/// smallest id; the rest is noise (-1). Results are identical on both backends.
+/// Throws disc::error for eps not positive and finite, min_points < 1, bad offsets, a
+/// min_keep_fraction outside [0, 1], a non-finite point or one whose cell lies outside the
+/// grid's key range (both named by index), or 2^31 - 1 points or more.
+template <execution_policy P, viewable Points, viewable Offsets>
+requires std::integral<std::remove_const_t<element_t<Offsets>>> dbscan_result<memory_space_t<P>>
+dbscan(const P& policy, Points&& points_arg, Offsets&& offsets_arg, float eps, int min_points,
+       dbscan_options options = {}) {
+  using M = memory_space_t<P>;
+  constexpr const char* where = "disc::dbscan";
+  view<const vec3f> points = as_view(points_arg);
+  auto offsets_in = as_view(offsets_arg);
+  detail::require_accessible(policy, points, where, "points");
+  detail::require_accessible(policy, offsets_in, where, "segment_offsets");
+  const auto host_offsets = detail::checked_offsets(policy, offsets_in, points.size(), where);
+  const detail::dbscan_census census =
+      detail::checked_census(policy, points, eps, min_points, options, where);
+  const std::size_t n = points.size(), n_seg = host_offsets.size() - 1;
+  auto offsets = to_buffer(policy, host_offsets);
+  dbscan_result<M> r{buffer<std::int32_t, M>(policy, n),
+                     buffer<std::uint8_t, M>(policy, n),
+                     buffer<std::int32_t, M>(policy, n_seg),
+                     buffer<std::int32_t, M>(policy, n_seg + 1),
+                     buffer<std::int32_t, M>(policy, n_seg),
+                     buffer<std::int32_t, M>(policy, n_seg),
+                     buffer<std::uint8_t, M>(policy, n_seg),
+                     {},
+                     0};
+  buffer<std::uint32_t, M> seg(policy, n);
+  auto sv = seg.view();
+  auto ov = view<const std::uint32_t>(offsets.view());
+  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+    sv[i] = detail::segment_of(ov, static_cast<std::int64_t>(i));
+  });
+  if (n > 0) {
+    detail::dbscan_label(policy, points, view<const std::uint32_t>(sv), offsets.view(), census, eps,
+                         static_cast<std::uint32_t>(min_points), r);
+  } else {
+    fill(policy, r.cluster_offset, std::int32_t{0});
+  }
+  r.total_clusters =
+      static_cast<std::size_t>(to_host(policy, r.cluster_offset.view().subview(n_seg, 1))[0]);
+  r.cluster_points = buffer<std::int32_t, M>(policy, r.total_clusters);
+  detail::dbscan_summarise(policy, r.labels, seg, offsets, r.cluster_offset, r.total_clusters,
+                           options.min_keep_fraction,
+                           {r.cluster_count.view(), r.kept_cluster.view(), r.kept_points.view(),
+                            r.cluster_points.view(), r.dropped.view()});
+  return r;
+}
+
+/// Exact DBSCAN of one cloud: dbscan with a single segment holding every point.
+template <execution_policy P, viewable Points>
+dbscan_result<memory_space_t<P>> dbscan(const P& policy, Points&& points_arg, float eps,
+                                        int min_points, dbscan_options options = {}) {
+  view<const vec3f> points = as_view(points_arg);
+  detail::require_accessible(policy, points, "disc::dbscan", "points");
+  const std::vector<std::uint32_t> offsets{0, static_cast<std::uint32_t>(points.size())};
+  return dbscan(policy, points, to_buffer(policy, offsets), eps, min_points, options);
+}
+
+}  // namespace disc

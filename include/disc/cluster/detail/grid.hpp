@@ -1,0 +1,210 @@
+// The neighbour grid of disc::dbscan: points sorted by (segment, cell), cells of side ~eps, and
+// the lookups that visit every point of the 3 x 3 x 3 cells around a point.
+#pragma once
+
+#include <disc/core.hpp>
+#include <disc/voxel/voxel_key.hpp>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+
+namespace disc::detail {
+
+/// The grid's cell side: eps enlarged by 2^-20 relative, so that two points that pass
+/// `within_eps` (whose float differences may round down by 2^-24 relative) always fall into
+/// cells at most one apart per axis, even after the rounding of the double divisions.
+inline double dbscan_cell_side(float eps) {
+  return double(eps) * (1.0 + 0x1p-20);
+}
+
+/// The neighbour predicate, identical on both backends: float differences, then squares and
+/// sums in double. Products of floats are exact in double, so FMA contraction cannot change
+/// the result; distance == eps counts.
+DISC_HD inline bool within_eps(vec3f p, vec3f q, double eps2) {
+  const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+  const double d2 = (double(dx) * double(dx) + double(dy) * double(dy)) + double(dz) * double(dz);
+  return d2 <= eps2;
+}
+
+/// floor(p / side) per axis in double; false when outside the voxel_key range.
+DISC_HD inline bool dbscan_cell(vec3f p, double side, vec3<std::int64_t>& out) {
+  const double fx = std::floor(double(p.x) / side), fy = std::floor(double(p.y) / side),
+               fz = std::floor(double(p.z) / side);
+  constexpr double lo = voxel_key::min_coordinate, hi = voxel_key::max_coordinate;
+  if (!(fx >= lo && fx <= hi && fy >= lo && fy <= hi && fz >= lo && fz <= hi)) return false;
+  out = {static_cast<std::int64_t>(fx), static_cast<std::int64_t>(fy),
+         static_cast<std::int64_t>(fz)};
+  return true;
+}
+
+/// The cell key of a point already checked by census.
+DISC_HD inline voxel_key dbscan_key(vec3f p, double side) {
+  vec3<std::int64_t> c{};
+  dbscan_cell(p, side, c);
+  return voxel_key::pack(static_cast<std::int32_t>(c.x), static_cast<std::int32_t>(c.y),
+                         static_cast<std::int32_t>(c.z));
+}
+
+/// First non-finite point, first point whose cell is out of range, and the cells' bounds.
+struct dbscan_census {
+  std::uint64_t first_non_finite = ~std::uint64_t(0);
+  std::uint64_t first_out_of_range = ~std::uint64_t(0);
+  vec3<std::int64_t> lo{voxel_key::max_coordinate, voxel_key::max_coordinate,
+                        voxel_key::max_coordinate};
+  vec3<std::int64_t> hi{voxel_key::min_coordinate, voxel_key::min_coordinate,
+                        voxel_key::min_coordinate};
+  DISC_HD friend dbscan_census operator+(dbscan_census a, dbscan_census b) {
+    return {
+        a.first_non_finite < b.first_non_finite ? a.first_non_finite : b.first_non_finite,
+        a.first_out_of_range < b.first_out_of_range ? a.first_out_of_range : b.first_out_of_range,
+        min(a.lo, b.lo), max(a.hi, b.hi)};
+  }
+};
+
+template <class P>
+dbscan_census census_cells(const P& policy, view<const vec3f> points, double side) {
+  return transform_reduce(
+      policy, points.size(),
+      [=] DISC_HD(std::size_t i) {
+        dbscan_census c;
+        vec3<std::int64_t> cell{};
+        if (!is_finite(points[i])) {
+          c.first_non_finite = i;
+        } else if (!dbscan_cell(points[i], side, cell)) {
+          c.first_out_of_range = i;
+        } else {
+          c.lo = c.hi = cell;
+        }
+        return c;
+      },
+      dbscan_census{}, plus{});
+}
+
+/// Kernel-side view of the grid. Sorted position j holds point order[j].
+struct grid_ref {
+  view<const std::uint32_t> order;       ///< sorted position -> input index
+  view<const vec3f> points;              ///< points in sorted order
+  view<const std::uint32_t> segment;     ///< segment per sorted position
+  view<const std::uint64_t> key;         ///< cell key bits per sorted position
+  view<const std::uint32_t> cell_seg;    ///< per cell: segment
+  view<const std::uint64_t> cell_key;    ///< per cell: key bits
+  view<const std::uint32_t> cell_start;  ///< per cell: first sorted position; one extra entry
+
+  /// The first cell not less than (s, k).
+  DISC_HD std::uint32_t lower(std::uint32_t s, std::uint64_t k) const {
+    std::size_t lo = 0, hi = cell_seg.size();
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      const bool less = cell_seg[mid] < s || (cell_seg[mid] == s && cell_key[mid] < k);
+      if (less)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    return static_cast<std::uint32_t>(lo);
+  }
+
+  /// The sorted positions [begin, end) of the cells (x+dx, y+dy, z-1..z+1) of sorted point j's
+  /// segment: consecutive keys, hence one contiguous range. Column c in [0, 9).
+  DISC_HD void column(std::size_t j, int c, std::uint32_t& begin, std::uint32_t& end) const {
+    const voxel_key k{key[j]};
+    const std::int64_t x = std::int64_t{k.x()} + c / 3 - 1, y = std::int64_t{k.y()} + c % 3 - 1;
+    begin = end = 0;
+    if (!voxel_key::in_range(x, y, 0)) return;
+    const std::int32_t z0 = k.z() > voxel_key::min_coordinate ? k.z() - 1 : k.z();
+    const std::int32_t z1 = k.z() < voxel_key::max_coordinate ? k.z() + 1 : k.z();
+    const auto xi = static_cast<std::int32_t>(x), yi = static_cast<std::int32_t>(y);
+    const std::uint32_t s = segment[j];
+    begin = cell_start[lower(s, voxel_key::pack(xi, yi, z0).bits)];
+    end = cell_start[lower(s, voxel_key::pack(xi, yi, z1).bits + 1)];
+  }
+};
+
+/// The grid's storage (see grid_ref).
+template <class M>
+struct sorted_grid {
+  buffer<std::uint32_t, M> order;
+  buffer<vec3f, M> points;
+  buffer<std::uint32_t, M> segment;
+  buffer<std::uint64_t, M> key;
+  buffer<std::uint32_t, M> cell_seg;
+  buffer<std::uint64_t, M> cell_key;
+  buffer<std::uint32_t, M> cell_start;
+
+  grid_ref ref() const {
+    return {order.view(),    points.view(),   segment.view(),   key.view(),
+            cell_seg.view(), cell_key.view(), cell_start.view()};
+  }
+};
+
+/// Sorts the point ids by (segment, cell), stably. With one 64-bit key (segment above the
+/// cell's frame-relative code) when both fit, else two stable passes: by cell key, then by
+/// segment. Both give the same order. `seg[i]` is point i's segment.
+template <class P, class M>
+void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
+                              view<const std::uint32_t> seg, std::size_t n_segments,
+                              const dbscan_census& c, double side, view<std::uint32_t> ids) {
+  const std::size_t n = points.size();
+  sequence(policy, ids, std::uint32_t{0});
+  const std::uint64_t ny = std::uint64_t(c.hi.y - c.lo.y + 1),
+                      nz = std::uint64_t(c.hi.z - c.lo.z + 1);
+  const std::uint64_t cells = std::uint64_t(c.hi.x - c.lo.x + 1) * ny * nz;  // < 2^63
+  const int cell_bits = std::bit_width(cells - 1);
+  const int seg_bits = std::bit_width(std::uint64_t(n_segments) - 1);
+  buffer<std::uint64_t, M> keys(policy, n);
+  auto kv = keys.view();
+  if (cell_bits + seg_bits <= 64) {
+    const vec3<std::int64_t> lo = c.lo;
+    for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+      const voxel_key k = dbscan_key(points[i], side);
+      const std::uint64_t code =
+          (std::uint64_t(k.x() - lo.x) * ny + std::uint64_t(k.y() - lo.y)) * nz
+          + std::uint64_t(k.z() - lo.z);
+      kv[i] = (cell_bits == 64 ? 0 : std::uint64_t(seg[i]) << cell_bits) | code;
+    });
+    sort_by_key(policy, keys, ids);
+    return;
+  }
+  for_each_index(policy, n,
+                 [=] DISC_HD(std::size_t i) { kv[i] = dbscan_key(points[i], side).bits; });
+  sort_by_key(policy, keys, ids);
+  buffer<std::uint32_t, M> seg_keys(policy, n);
+  gather(policy, ids, seg, seg_keys);
+  sort_by_key(policy, seg_keys, ids);
+}
+
+/// Builds the grid of `points` (checked by census_cells) for cells of side `side`.
+template <class P, class M = memory_space_t<P>>
+sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const std::uint32_t> seg,
+                          std::size_t n_segments, const dbscan_census& c, double side) {
+  const std::size_t n = points.size();
+  sorted_grid<M> g{buffer<std::uint32_t, M>(policy, n),
+                   buffer<vec3f, M>(policy, n),
+                   buffer<std::uint32_t, M>(policy, n),
+                   buffer<std::uint64_t, M>(policy, n),
+                   {},
+                   {},
+                   {}};
+  sort_by_segment_and_cell<P, M>(policy, points, seg, n_segments, c, side, g.order.view());
+  gather(policy, g.order, points, g.points);
+  gather(policy, g.order, seg, g.segment);
+  auto sp = g.points.view();
+  auto sk = g.key.view();
+  auto ss = g.segment.view();
+  for_each_index(policy, n, [=] DISC_HD(std::size_t j) { sk[j] = dbscan_key(sp[j], side).bits; });
+  buffer<std::uint32_t, M> starts(policy, n + 1);
+  const std::size_t m = select_indices(
+      policy, n, starts.view().first(n),
+      [=] DISC_HD(std::uint32_t j) { return j == 0 || ss[j] != ss[j - 1] || sk[j] != sk[j - 1]; });
+  g.cell_start = buffer<std::uint32_t, M>(policy, m + 1);
+  copy(policy, starts.view().first(m), g.cell_start.view().first(m));
+  fill(policy, g.cell_start.view().subview(m, 1), static_cast<std::uint32_t>(n));
+  g.cell_seg = buffer<std::uint32_t, M>(policy, m);
+  g.cell_key = buffer<std::uint64_t, M>(policy, m);
+  gather(policy, g.cell_start.view().first(m), ss, g.cell_seg);
+  gather(policy, g.cell_start.view().first(m), sk, g.cell_key);
+  return g;
+}
+
+}  // namespace disc::detail

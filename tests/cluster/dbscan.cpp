@@ -1,0 +1,309 @@
+// disc::dbscan against the textbook O(n^2) algorithm, on every backend of the binary.
+#include "../support/test_support.hpp"
+
+#include <disc/cluster.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <vector>
+
+namespace cluster_dbscan_test {
+
+using disc::vec3f;
+
+/// The neighbour predicate as documented: float differences, double squares, distance == eps in.
+bool near(vec3f p, vec3f q, float eps) {
+  const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+  const double d2 = (double(dx) * dx + double(dy) * dy) + double(dz) * dz;
+  return d2 <= double(eps) * double(eps);
+}
+
+struct reference {
+  std::vector<std::int32_t> labels;
+  std::vector<std::uint8_t> core;
+  std::vector<std::int32_t> cluster_count;  // per segment
+};
+
+std::size_t root(std::vector<std::size_t>& parent, std::size_t x) {
+  while (parent[x] != x)
+    x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+/// Textbook DBSCAN of points[b, e): O(n^2) neighbour tests, components of core points numbered
+/// by their smallest index, borders to the smallest neighbouring cluster id.
+void reference_segment(const std::vector<vec3f>& pts, std::size_t b, std::size_t e, float eps,
+                       int min_points, reference& out) {
+  for (std::size_t i = b; i < e; ++i) {
+    int count = 0;
+    for (std::size_t k = b; k < e; ++k)
+      count += near(pts[i], pts[k], eps) ? 1 : 0;
+    out.core[i] = count >= min_points ? 1 : 0;
+  }
+  std::vector<std::size_t> parent(e - b);
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
+  for (std::size_t i = b; i < e; ++i)
+    for (std::size_t k = i + 1; k < e; ++k)
+      if (out.core[i] && out.core[k] && near(pts[i], pts[k], eps)) {
+        std::size_t a = root(parent, i - b), c = root(parent, k - b);
+        parent[std::max(a, c)] = std::min(a, c);
+      }
+  std::vector<std::int32_t> id(e - b, -1);
+  std::int32_t clusters = 0;
+  for (std::size_t i = b; i < e; ++i)
+    if (out.core[i]) {
+      std::size_t r = root(parent, i - b);
+      if (id[r] < 0) id[r] = clusters++;
+      out.labels[i] = id[r];
+    }
+  for (std::size_t i = b; i < e; ++i) {
+    if (out.core[i]) continue;
+    std::int32_t best = -1;
+    for (std::size_t k = b; k < e; ++k)
+      if (out.core[k] && near(pts[i], pts[k], eps) && (best < 0 || out.labels[k] < best))
+        best = out.labels[k];
+    out.labels[i] = best;
+  }
+  out.cluster_count.push_back(clusters);
+}
+
+reference brute_force(const std::vector<vec3f>& pts, const std::vector<std::uint32_t>& offsets,
+                      float eps, int min_points) {
+  reference out{
+      std::vector<std::int32_t>(pts.size(), -1), std::vector<std::uint8_t>(pts.size(), 0), {}};
+  for (std::size_t s = 0; s + 1 < offsets.size(); ++s)
+    reference_segment(pts, offsets[s], offsets[s + 1], eps, min_points, out);
+  return out;
+}
+
+/// Runs dbscan and requires labels, core flags and cluster counts identical to the reference.
+template <class P>
+disc::dbscan_result<disc::memory_space_t<P>> check(const P& policy, const std::vector<vec3f>& pts,
+                                                   const std::vector<std::uint32_t>& offsets,
+                                                   float eps, int min_points,
+                                                   disc::dbscan_options options = {}) {
+  auto want = brute_force(pts, offsets, eps, min_points);
+  auto got = disc::dbscan(policy, disc_test::on(policy, pts), disc_test::on(policy, offsets), eps,
+                          min_points, options);
+  auto labels = disc::to_host(policy, got.labels);
+  auto core = disc::to_host(policy, got.core);
+  std::size_t bad_core = 0, bad_label = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    bad_core += core[i] != want.core[i];
+    bad_label += labels[i] != want.labels[i];
+  }
+  CHECK(bad_core == 0);
+  CHECK(bad_label == 0);
+  CHECK(disc::to_host(policy, got.cluster_count) == want.cluster_count);
+  std::size_t total = 0;
+  for (auto c : want.cluster_count)
+    total += static_cast<std::size_t>(c);
+  CHECK(got.total_clusters == total);
+  return got;
+}
+
+std::vector<vec3f> uniform(std::size_t n, std::uint64_t seed, float extent) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> d(0.0f, extent);
+  std::vector<vec3f> out(n);
+  for (auto& p : out)
+    p = {d(rng), d(rng), d(rng)};
+  return out;
+}
+
+std::vector<vec3f> blobs(std::size_t n, std::size_t k, float sigma, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> centre(-1.0f, 1.0f);
+  std::normal_distribution<float> d(0.0f, sigma);
+  std::vector<vec3f> centres(k), out(n);
+  for (auto& c : centres)
+    c = {centre(rng), centre(rng), centre(rng)};
+  for (std::size_t i = 0; i < n; ++i) {
+    vec3f c = centres[i % k];
+    out[i] = {c.x + d(rng), c.y + d(rng), c.z + d(rng)};
+  }
+  return out;
+}
+
+std::vector<std::uint32_t> one_segment(const std::vector<vec3f>& pts) {
+  return {0, static_cast<std::uint32_t>(pts.size())};
+}
+
+}  // namespace cluster_dbscan_test
+
+using namespace cluster_dbscan_test;
+
+TEMPLATE_TEST_CASE("dbscan matches the O(n^2) reference on random clouds", "[cluster]",
+                   DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  SECTION("uniform") {
+    auto pts = uniform(4000, 1, 1.0f);
+    for (int min_points : {1, 2, 4, 8})
+      check(policy, pts, one_segment(pts), 0.06f, min_points);
+  }
+  SECTION("gaussian blobs") {
+    auto pts = blobs(20000, 12, 0.05f, 2);
+    check(policy, pts, one_segment(pts), 0.02f, 10);
+    check(policy, pts, one_segment(pts), 0.05f, 30);
+  }
+  SECTION("far from the origin, sparse over a huge extent (two-pass sort)") {
+    auto pts = blobs(3000, 6, 0.02f, 3);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const float shift = (i % 3 == 0) ? -9000.0f : (i % 3 == 1 ? 9000.0f : 0.0f);
+      pts[i] = {pts[i].x + shift, pts[i].y - shift, pts[i].z + shift};
+    }
+    // 0.01 cells over 18 km: ~1.8e6 cells an axis, 63 bits of cells, so 4 segments no longer fit
+    // one 64-bit key.
+    check(policy, pts, {0, 700, 1400, 2100, 3000}, 0.01f, 5);
+  }
+}
+
+TEMPLATE_TEST_CASE("dbscan boundaries: distance == eps, duplicates, min_points 1", "[cluster]",
+                   DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  SECTION("lattice exactly eps apart") {
+    std::vector<vec3f> pts;
+    for (int x = -5; x < 5; ++x)
+      for (int y = 0; y < 6; ++y)
+        for (int z = 0; z < 4; ++z)
+          pts.push_back({x * 0.25f, y * 0.25f, z * 0.25f});
+    auto got = check(policy, pts, one_segment(pts), 0.25f, 7);  // interior points: 6 + itself
+    CHECK(disc::to_host(policy, got.cluster_count)[0] == 1);
+    auto core = disc::to_host(policy, got.core);
+    CHECK(std::count(core.begin(), core.end(), 1) == 8 * 4 * 2);
+    check(policy, pts, one_segment(pts), 0.25f, 8);     // nothing is core
+    check(policy, pts, one_segment(pts), 0.24999f, 2);  // nothing is a neighbour
+    std::vector<vec3f> fine;
+    for (int i = 0; i < 200; ++i)
+      fine.push_back({(i % 20) * 0.05f, (i / 20) * 0.05f, -1.0f});
+    check(policy, fine, one_segment(fine), 0.05f, 3);
+  }
+  SECTION("duplicates") {
+    std::vector<vec3f> pts(1500, vec3f{0.3f, -0.2f, 1.0f});
+    auto extra = uniform(300, 4, 0.5f);
+    pts.insert(pts.end(), extra.begin(), extra.end());
+    auto got = check(policy, pts, one_segment(pts), 0.05f, 1000);
+    CHECK(disc::to_host(policy, got.kept_points)[0] >= 1500);
+  }
+  SECTION("min_points 1: every point is core") {
+    auto pts = uniform(2000, 5, 2.0f);
+    auto got = check(policy, pts, one_segment(pts), 0.05f, 1);
+    auto core = disc::to_host(policy, got.core);
+    CHECK(std::count(core.begin(), core.end(), 1) == 2000);
+  }
+  SECTION("a single cluster") {
+    auto pts = blobs(3000, 1, 0.03f, 6);
+    auto got = check(policy, pts, one_segment(pts), 0.05f, 3);
+    CHECK(got.total_clusters == 1);
+  }
+}
+
+TEMPLATE_TEST_CASE("dbscan on empty and one-point input", "[cluster]", DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  std::vector<vec3f> none;
+  auto empty = disc::dbscan(policy, disc_test::on(policy, none), 0.1f, 3);
+  CHECK(empty.labels.size() == 0);
+  CHECK(empty.total_clusters == 0);
+  CHECK(disc::to_host(policy, empty.dropped) == std::vector<std::uint8_t>{1});
+  std::vector<vec3f> one{{1, 2, 3}};
+  auto a = disc::dbscan(policy, disc_test::on(policy, one), 0.1f, 1);
+  CHECK(disc::to_host(policy, a.labels) == std::vector<std::int32_t>{0});
+  CHECK(disc::to_host(policy, a.kept_points) == std::vector<std::int32_t>{1});
+  auto b = disc::dbscan(policy, disc_test::on(policy, one), 0.1f, 2);
+  CHECK(disc::to_host(policy, b.labels) == std::vector<std::int32_t>{-1});
+  CHECK(disc::to_host(policy, b.kept_cluster) == std::vector<std::int32_t>{-1});
+  CHECK(disc::to_host(policy, b.dropped) == std::vector<std::uint8_t>{1});
+}
+
+TEMPLATE_TEST_CASE("dbscan segments overlap in space but never connect", "[cluster]",
+                   DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  auto blob = blobs(2500, 4, 0.04f, 7);
+  std::vector<vec3f> pts;
+  std::vector<std::uint32_t> offsets{0};
+  for (int s = 0; s < 5; ++s) {  // segments 1 and 3 are empty
+    if (s % 2 == 0) pts.insert(pts.end(), blob.begin(), blob.end());
+    offsets.push_back(static_cast<std::uint32_t>(pts.size()));
+  }
+  auto got = check(policy, pts, offsets, 0.03f, 6);
+  auto alone = disc::dbscan(policy, disc_test::on(policy, blob), 0.03f, 6);
+  auto one = disc::to_host(policy, alone.labels);
+  auto labels = disc::to_host(policy, got.labels);
+  for (std::size_t s : {0u, 2u, 4u}) {
+    std::vector<std::int32_t> part(labels.begin() + offsets[s], labels.begin() + offsets[s + 1]);
+    CHECK(part == one);
+  }
+  auto counts = disc::to_host(policy, got.cluster_count);
+  auto offs = disc::to_host(policy, got.cluster_offset);
+  CHECK(counts[1] == 0);
+  CHECK(counts[3] == 0);
+  CHECK(offs[5] == static_cast<std::int32_t>(got.total_clusters));
+  CHECK(got.total_clusters == 3 * alone.total_clusters);
+  auto dropped = disc::to_host(policy, got.dropped);
+  CHECK(dropped == std::vector<std::uint8_t>{0, 1, 0, 1, 0});
+}
+
+TEMPLATE_TEST_CASE("dbscan keeps the largest cluster; the 0.9 rule at its boundary", "[cluster]",
+                   DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  // A run of `k` points 0.01 apart on a line starting at x0 (one cluster for eps 0.015).
+  auto run = [](std::vector<vec3f>& out, int k, float x0) {
+    for (int i = 0; i < k; ++i)
+      out.push_back({x0 + 0.01f * i, 0.0f, 0.0f});
+  };
+  std::vector<vec3f> pts;
+  std::vector<std::uint32_t> offsets{0};
+  auto close = [&] {
+    offsets.push_back(static_cast<std::uint32_t>(pts.size()));
+  };
+  run(pts, 9, 0.0f), run(pts, 1, 5.0f), close();   // 9 of 10: 9 <= 0.9 * 10, dropped
+  run(pts, 10, 0.0f), close();                     // 10 of 10: kept
+  run(pts, 19, 0.0f), run(pts, 1, 5.0f), close();  // 19 of 20: kept
+  run(pts, 4, 0.0f), run(pts, 4, 1.0f), close();   // tie: cluster 0 kept, 4 of 8 dropped
+  run(pts, 3, 0.0f), run(pts, 6, 1.0f), run(pts, 3, 2.0f), close();  // cluster 1 kept
+  disc::dbscan_options options;
+  options.min_keep_fraction = 0.9;
+  auto got = check(policy, pts, offsets, 0.015f, 2, options);
+  CHECK(disc::to_host(policy, got.kept_cluster) == std::vector<std::int32_t>{0, 0, 0, 0, 1});
+  CHECK(disc::to_host(policy, got.kept_points) == std::vector<std::int32_t>{9, 10, 19, 4, 6});
+  CHECK(disc::to_host(policy, got.dropped) == std::vector<std::uint8_t>{1, 0, 0, 1, 1});
+  auto sizes = disc::to_host(policy, got.cluster_points);
+  CHECK(sizes == std::vector<std::int32_t>{9, 10, 19, 4, 4, 3, 6, 3});
+  auto off =
+      disc::dbscan(policy, disc_test::on(policy, pts), disc_test::on(policy, offsets), 0.015f, 2);
+  CHECK(disc::to_host(policy, off.dropped) == std::vector<std::uint8_t>{0, 0, 0, 0, 0});
+}
+
+TEMPLATE_TEST_CASE("dbscan errors", "[cluster]", DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  auto pts = uniform(100, 8, 1.0f);
+  auto d = disc_test::on(policy, pts);
+  using disc_test::require_disc_error;
+  const float inf = std::numeric_limits<float>::infinity();
+  for (float eps : {0.0f, -1.0f, inf, std::nanf("")})
+    require_disc_error([&] { disc::dbscan(policy, d, eps, 3); }, "disc::dbscan: eps must be");
+  require_disc_error([&] { disc::dbscan(policy, d, 0.1f, 0); }, "min_points must be >= 1");
+  auto bad_offsets = [&](std::vector<std::uint32_t> o, const char* what) {
+    require_disc_error([&] { disc::dbscan(policy, d, disc_test::on(policy, o), 0.1f, 3); }, what);
+  };
+  bad_offsets({}, "needs n_segments + 1 entries");
+  bad_offsets({1, 100}, "segment_offsets[0] must be 0");
+  bad_offsets({0, 60, 50, 100}, "nondecreasing, but entry 2 is 50");
+  bad_offsets({0, 99}, "must end at the point count 100");
+  disc::dbscan_options options;
+  options.min_keep_fraction = 1.5;
+  require_disc_error([&] { disc::dbscan(policy, d, 0.1f, 3, options); }, "min_keep_fraction");
+  auto with = [&](vec3f p) {
+    auto q = pts;
+    q[42] = p;
+    return disc_test::on(policy, q);
+  };
+  auto nan_pts = with({0, std::nanf(""), 0});
+  require_disc_error([&] { disc::dbscan(policy, nan_pts, 0.1f, 3); }, "point 42 is not finite");
+  auto far_pts = with({1e9f, 0, 0});
+  require_disc_error([&] { disc::dbscan(policy, far_pts, 0.05f, 3); },
+                     "point 42 lies outside the grid's key range");
+}

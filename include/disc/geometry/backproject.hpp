@@ -1,0 +1,198 @@
+// Back-projection of the kept masks' valid pixels into world-frame points, grouped per segment
+// (CSR), in pixel order within each segment, identical on both backends.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/numeric.hpp>
+#include <disc/core/sort.hpp>
+#include <disc/geometry/mask_filter.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace disc {
+
+/// Options of backproject_segments.
+struct backproject_options {
+  /// Use only pixels whose column and row are multiples of `stride` (1 = every pixel).
+  int stride = 1;
+};
+
+/// World-frame points of every segment as CSR: segment s owns [offsets[s], offsets[s + 1]) of
+/// `points` and `pixel` (row-major pixel index of each point), ascending by pixel.
+template <memory_space M>
+struct segment_points {
+  buffer<std::uint32_t, M> offsets;       ///< segment_count + 1 values
+  buffer<vec3f, M> points;                ///< world-frame points
+  buffer<std::uint32_t, M> pixel;         ///< pixel index (v * width + u) per point
+  std::uint32_t segment_count = 0;        ///< kept masks
+  std::size_t skipped_invalid_depth = 0;  ///< sampled mask pixels with invalid depth
+
+  /// Number of points.
+  [[nodiscard]] std::size_t size() const noexcept { return points.size(); }
+};
+
+namespace detail {
+
+/// Maps a (segment-domain) element to its segment and pixel: for a label image the elements are
+/// pixels; for a binary stack they are (segment, pixel) pairs, segment-major.
+struct segment_element {
+  static constexpr std::uint32_t none = 0xffffffffu;
+  frame_masks masks;
+  view<const std::uint32_t> segment_of_mask;
+  view<const std::uint32_t> kept;
+  int stride = 1;
+
+  DISC_HD std::uint32_t segment(std::size_t e, std::size_t& pixel) const {
+    const std::size_t hw = masks.pixel_count();
+    std::uint32_t s;
+    if (masks.is_label_image()) {
+      pixel = e;
+      const std::int32_t l = masks.labels[e];
+      if (l <= 0 || static_cast<std::uint32_t>(l) > masks.count) return none;
+      s = segment_of_mask[static_cast<std::size_t>(l - 1)];
+      if (s == none) return none;
+    } else {
+      s = static_cast<std::uint32_t>(e / hw);
+      pixel = e % hw;
+      if (masks.binary[std::size_t{kept[s]} * hw + pixel] == 0) return none;
+    }
+    if (stride > 1) {
+      const std::size_t w = static_cast<std::size_t>(masks.width);
+      const std::size_t st = static_cast<std::size_t>(stride);
+      if ((pixel % w) % st != 0 || (pixel / w) % st != 0) return none;
+    }
+    return s;
+  }
+};
+
+/// Valid and invalid-depth counts, summed by a reduction.
+struct depth_counts {
+  std::size_t valid = 0, invalid = 0;
+  DISC_HD friend depth_counts operator+(depth_counts a, depth_counts b) {
+    return {a.valid + b.valid, a.invalid + b.invalid};
+  }
+};
+
+/// Fills keys (segment) and pixel of the selected elements of a binary stack, in element order,
+/// chunk by chunk so the scratch stays bounded.
+template <execution_policy P>
+void select_binary(const P& policy, const segment_element& el, const depth_view& depth,
+                   std::size_t elements, view<std::uint32_t> keys, view<std::uint32_t> pixels) {
+  const std::size_t hw = el.masks.pixel_count();
+  const std::size_t chunk = hw * (hw < (std::size_t{1} << 24) ? (std::size_t{1} << 24) / hw : 1);
+  buffer<std::uint32_t, memory_space_t<P>> scratch(policy, chunk < elements ? chunk : elements);
+  auto tmp = scratch.view();
+  std::size_t written = 0;
+  for (std::size_t base = 0; base < elements; base += chunk) {
+    const std::size_t n = elements - base < chunk ? elements - base : chunk;
+    const std::size_t got = select_indices(policy, n, tmp, [=] DISC_HD(std::uint32_t i) {
+      std::size_t p = 0;
+      return el.segment(base + i, p) != segment_element::none && depth.at(p) > 0.0f;
+    });
+    auto k_out = keys.subview(written, got);
+    auto p_out = pixels.subview(written, got);
+    for_each_index(policy, got, [=] DISC_HD(std::size_t i) {
+      const std::size_t e = base + tmp[i];
+      k_out[i] = static_cast<std::uint32_t>(e / hw);
+      p_out[i] = static_cast<std::uint32_t>(e % hw);
+    });
+    written += got;
+  }
+}
+
+template <execution_policy P>
+segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const pinhole_camera& cam,
+                                                        const depth_view& depth,
+                                                        const rigid_transform& pose,
+                                                        const segment_element& el,
+                                                        std::uint32_t segments) {
+  using M = memory_space_t<P>;
+  const std::size_t hw = cam.pixel_count();
+  const std::size_t elements = el.masks.is_label_image() ? hw : hw * segments;
+  const depth_counts counts = transform_reduce(
+      policy, elements,
+      [=] DISC_HD(std::size_t e) {
+        std::size_t p = 0;
+        if (el.segment(e, p) == segment_element::none) return depth_counts{};
+        return depth.at(p) > 0.0f ? depth_counts{1, 0} : depth_counts{0, 1};
+      },
+      depth_counts{}, plus{});
+  segment_points<M> r;
+  r.segment_count = segments;
+  r.skipped_invalid_depth = counts.invalid;
+  buffer<std::uint32_t, M> keys(policy, counts.valid);
+  r.pixel = buffer<std::uint32_t, M>(policy, el.masks.is_label_image() ? hw : counts.valid);
+  if (el.masks.is_label_image()) {
+    auto pix = r.pixel.view();
+    select_indices(policy, hw, pix, [=] DISC_HD(std::uint32_t i) {
+      std::size_t p = 0;
+      return el.segment(i, p) != segment_element::none && depth.at(p) > 0.0f;
+    });
+    r.pixel.resize(policy, counts.valid);
+    auto k = keys.view();
+    pix = r.pixel.view();
+    for_each_index(policy, counts.valid, [=] DISC_HD(std::size_t i) {
+      std::size_t p = 0;
+      k[i] = el.segment(pix[i], p);
+    });
+    sort_by_key(policy, keys, r.pixel);  // stable: pixel order within a segment
+  } else {
+    select_binary(policy, el, depth, elements, keys.view(), r.pixel.view());
+  }
+  r.offsets = buffer<std::uint32_t, M>(policy, std::size_t{segments} + 1);
+  buffer<std::uint32_t, M> queries(policy, std::size_t{segments} + 1);
+  sequence(policy, queries, 0u);
+  lower_bound(policy, keys, queries, r.offsets);
+  r.points = buffer<vec3f, M>(policy, counts.valid);
+  auto pts = r.points.view();
+  auto pix = r.pixel.view();
+  const std::size_t w = static_cast<std::size_t>(cam.width);
+  for_each_index(policy, counts.valid, [=] DISC_HD(std::size_t i) {
+    const std::size_t p = pix[i];
+    const float u = static_cast<float>(p % w), v = static_cast<float>(p / w);
+    pts[i] = pose.apply(cam.unproject(u, v, depth.at(p)));
+  });
+  return r;
+}
+
+}  // namespace detail
+
+/// The world-frame points (camera_to_world applied) of the valid-depth pixels of every kept mask
+/// of `filtered` (from filter_masks on the same masks), grouped per segment in pixel order, every
+/// `options.stride`-th column and row. A pixel of a binary stack in several kept masks appears
+/// in each. Throws disc::error for an invalid camera, pose (non-finite or not rigid), sizes that
+/// disagree, a stride < 1, a filter result of another mask count, or unreachable memory.
+template <execution_policy P>
+segment_points<memory_space_t<P>> backproject_segments(
+    const P& policy, const pinhole_camera& camera, const depth_view& depth,
+    const Eigen::Matrix4f& camera_to_world, const frame_masks& masks,
+    const mask_filter_result<memory_space_t<P>>& filtered, backproject_options options = {}) {
+  constexpr const char* where = "disc::backproject_segments";
+  validate(camera, where);
+  const rigid_transform pose = to_rigid_transform(camera_to_world, where);
+  detail::validate_depth(policy, camera, depth, where);
+  detail::validate_masks(policy, camera, masks, where);
+  require(options.stride >= 1, where,
+          "stride must be at least 1, got " + std::to_string(options.stride));
+  require(filtered.segment_of_mask.size() == masks.count, where,
+          "the filter result has " + std::to_string(filtered.segment_of_mask.size())
+              + " masks but masks has " + std::to_string(masks.count));
+  require(camera.pixel_count() < 0xffffffffu, where, "at most 2^32 - 2 pixels");
+  const detail::segment_element el{masks, filtered.segment_of_mask.view(), filtered.kept.view(),
+                                   options.stride};
+  return detail::backproject_unchecked(policy, camera, depth, pose, el, filtered.kept_count);
+}
+
+/// backproject_segments with an Eigen isometry pose.
+template <execution_policy P>
+segment_points<memory_space_t<P>> backproject_segments(
+    const P& policy, const pinhole_camera& camera, const depth_view& depth,
+    const Eigen::Isometry3f& camera_to_world, const frame_masks& masks,
+    const mask_filter_result<memory_space_t<P>>& filtered, backproject_options options = {}) {
+  return backproject_segments(policy, camera, depth, Eigen::Matrix4f(camera_to_world.matrix()),
+                              masks, filtered, options);
+}
+
+}  // namespace disc

@@ -1,0 +1,226 @@
+// Per-mask statistics of a frame (area, bounding box, valid-depth pixels) in one pass over the
+// pixels, and the peers' mask filters on them.
+//
+// The pass visits (mask, pixel) elements in chunks of 32 consecutive ones; a chunk sums runs of
+// equal masks locally (label images are mostly long runs) and adds each run to the mask's totals
+// with integer atomics, so the statistics are exact and identical on both backends.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/atomic.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/copy.hpp>
+#include <disc/core/numeric.hpp>
+#include <disc/geometry/frame.hpp>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace disc {
+
+/// The statistics of one mask. An empty mask has area 0 and the box (INT32_MAX, INT32_MAX) -
+/// (-1, -1).
+struct mask_stats {
+  std::uint32_t area = 0;                                         ///< pixels in the mask
+  std::uint32_t depth_points = 0;                                 ///< mask pixels with valid depth
+  std::int32_t u_min = std::numeric_limits<std::int32_t>::max();  ///< box, inclusive columns
+  std::int32_t v_min = std::numeric_limits<std::int32_t>::max();  ///< box, inclusive rows
+  std::int32_t u_max = -1;                                        ///< box, inclusive columns
+  std::int32_t v_max = -1;                                        ///< box, inclusive rows
+
+  /// Box width and height in pixels (0 for an empty mask).
+  DISC_HD std::int64_t box_width() const { return area ? std::int64_t{u_max} - u_min + 1 : 0; }
+  DISC_HD std::int64_t box_height() const { return area ? std::int64_t{v_max} - v_min + 1 : 0; }
+};
+
+/// Why a mask was kept or dropped: the first failing rule, in the order of the enumerators.
+enum class mask_verdict : std::uint8_t {
+  kept,
+  low_confidence,   ///< confidence < min_confidence (or NaN)
+  small_area,       ///< area < min_area
+  large_bbox,       ///< box area > max_bbox_ratio * image area
+  extreme_aspect,   ///< longer box side > max_aspect_ratio * shorter side
+  few_depth_points  ///< valid-depth pixels < min_depth_points
+};
+
+/// The verdict's name ("kept", "low_confidence", ...), for logs.
+inline const char* to_string(mask_verdict v) {
+  constexpr const char* names[] = {"kept",       "low_confidence", "small_area",
+                                   "large_bbox", "extreme_aspect", "few_depth_points"};
+  return names[static_cast<int>(v)];
+}
+
+/// Mask filter thresholds; the defaults are ConceptGraphs' (docs/api/geometry.md lists BBQ's:
+/// confidence 0.95, area 500, bbox 0.75, 150 points).
+struct mask_filter_config {
+  float min_confidence = 0.2f;          ///< keep confidence >= this
+  std::uint32_t min_area = 25;          ///< keep area >= this (pixels)
+  double max_bbox_ratio = 1.0;          ///< keep box area <= this fraction of the image
+  double max_aspect_ratio = 0.0;        ///< keep long side <= this * short side; 0 = off (e.g. 50)
+  std::uint32_t min_depth_points = 16;  ///< keep valid-depth pixels >= this
+};
+
+/// The verdict for one mask of an image of `image_pixels` pixels.
+DISC_HD inline mask_verdict classify_mask(const mask_stats& s, float confidence,
+                                          const mask_filter_config& c, double image_pixels) {
+  if (!(confidence >= c.min_confidence)) return mask_verdict::low_confidence;
+  if (s.area < c.min_area || s.area == 0) return mask_verdict::small_area;
+  const double w = static_cast<double>(s.box_width()), h = static_cast<double>(s.box_height());
+  if (w * h > c.max_bbox_ratio * image_pixels) return mask_verdict::large_bbox;
+  if (c.max_aspect_ratio > 0) {
+    const double lo = w < h ? w : h, hi = w < h ? h : w;
+    if (hi > c.max_aspect_ratio * lo) return mask_verdict::extreme_aspect;
+  }
+  if (s.depth_points < c.min_depth_points) return mask_verdict::few_depth_points;
+  return mask_verdict::kept;
+}
+
+/// The outcome of filter_masks, in the policy's memory space (verdicts also on the host). Kept
+/// masks become segments 0 .. kept_count - 1 in ascending mask order.
+template <memory_space M>
+struct mask_filter_result {
+  static constexpr std::uint32_t no_segment = 0xffffffffu;
+  buffer<mask_stats, M> stats;               ///< per mask
+  buffer<mask_verdict, M> verdicts;          ///< per mask
+  buffer<std::uint32_t, M> segment_of_mask;  ///< per mask: its segment, or no_segment
+  buffer<std::uint32_t, M> kept;             ///< kept_count values: each segment's mask, ascending
+  std::vector<mask_verdict> host_verdicts;   ///< the verdicts, copied for logging
+  std::uint32_t kept_count = 0;              ///< segments
+};
+
+namespace detail {
+
+/// Adds one run of a mask's pixels to its totals.
+DISC_HD inline void flush_run(view<mask_stats> out, std::int64_t k, const mask_stats& a) {
+  if (k < 0 || a.area == 0) return;
+  mask_stats& s = out[static_cast<std::size_t>(k)];
+  atomic_fetch_add(s.area, a.area);
+  if (a.depth_points) atomic_fetch_add(s.depth_points, a.depth_points);
+  atomic_fetch_min(s.u_min, a.u_min);
+  atomic_fetch_min(s.v_min, a.v_min);
+  atomic_fetch_max(s.u_max, a.u_max);
+  atomic_fetch_max(s.v_max, a.v_max);
+}
+
+/// The statistics pass over chunks of 32 (mask, pixel) elements; counts out-of-range labels.
+struct mask_stats_kernel {
+  static constexpr std::size_t chunk = 32;
+  frame_masks masks;
+  depth_view depth;
+  view<mask_stats> out;
+  view<std::uint32_t> bad_labels;
+
+  DISC_HD void operator()(std::size_t c) const {
+    const std::size_t n = masks.element_count(), begin = c * chunk;
+    const std::size_t end = begin + chunk < n ? begin + chunk : n;
+    const bool labels = masks.is_label_image();
+    std::int64_t run = -1;
+    mask_stats acc;
+    std::uint32_t bad = 0;
+    for (std::size_t e = begin; e < end; ++e) {
+      std::size_t pixel = 0;
+      const std::int64_t k = masks.mask_of(e, pixel);
+      if (labels) bad += masks.labels[e] < 0 || masks.labels[e] > std::int64_t{masks.count};
+      if (k != run) {
+        flush_run(out, run, acc);
+        run = k;
+        acc = mask_stats{};
+      }
+      if (k < 0) continue;
+      const auto u = static_cast<std::int32_t>(pixel % static_cast<std::size_t>(masks.width));
+      const auto v = static_cast<std::int32_t>(pixel / static_cast<std::size_t>(masks.width));
+      ++acc.area;
+      acc.depth_points += depth.at(pixel) > 0.0f;
+      acc.u_min = u < acc.u_min ? u : acc.u_min;
+      acc.v_min = v < acc.v_min ? v : acc.v_min;
+      acc.u_max = u > acc.u_max ? u : acc.u_max;
+      acc.v_max = v > acc.v_max ? v : acc.v_max;
+    }
+    flush_run(out, run, acc);
+    if (bad) atomic_fetch_add(bad_labels[0], bad);
+  }
+};
+
+template <execution_policy P>
+buffer<mask_stats, memory_space_t<P>> mask_stats_unchecked(const P& policy,
+                                                           const frame_masks& masks,
+                                                           const depth_view& depth,
+                                                           std::string_view where) {
+  buffer<mask_stats, memory_space_t<P>> stats(policy, masks.count);
+  buffer<std::uint32_t, memory_space_t<P>> bad(policy, 1);
+  fill(policy, stats, mask_stats{});
+  fill(policy, bad, 0u);
+  const std::size_t n = masks.element_count();
+  const std::size_t chunks = (n + mask_stats_kernel::chunk - 1) / mask_stats_kernel::chunk;
+  for_each_index(policy, chunks, mask_stats_kernel{masks, depth, stats.view(), bad.view()});
+  const std::uint32_t bad_count = to_host(policy, bad)[0];
+  require(
+      bad_count == 0, where,
+      std::to_string(bad_count) + " labels lie outside [0, " + std::to_string(masks.count) + "]");
+  return stats;
+}
+
+}  // namespace detail
+
+/// The statistics of every mask (area, box, valid-depth pixels), in the policy's memory. Throws
+/// disc::error for an invalid camera, sizes that disagree with it, memory the policy cannot
+/// reach, or labels outside [0, count].
+template <execution_policy P>
+buffer<mask_stats, memory_space_t<P>> compute_mask_stats(const P& policy,
+                                                         const pinhole_camera& camera,
+                                                         const depth_view& depth,
+                                                         const frame_masks& masks) {
+  constexpr const char* where = "disc::compute_mask_stats";
+  validate(camera, where);
+  detail::validate_depth(policy, camera, depth, where);
+  detail::validate_masks(policy, camera, masks, where);
+  return detail::mask_stats_unchecked(policy, masks, depth, where);
+}
+
+/// Mask statistics and the filters of `config`: a verdict per mask and the kept masks as
+/// segments. Errors as compute_mask_stats, and for NaN thresholds.
+template <execution_policy P>
+mask_filter_result<memory_space_t<P>> filter_masks(const P& policy, const pinhole_camera& camera,
+                                                   const depth_view& depth,
+                                                   const frame_masks& masks,
+                                                   const mask_filter_config& config = {}) {
+  constexpr const char* where = "disc::filter_masks";
+  using M = memory_space_t<P>;
+  validate(camera, where);
+  require(!std::isnan(config.min_confidence) && !std::isnan(config.max_bbox_ratio)
+              && !std::isnan(config.max_aspect_ratio),
+          where, "filter thresholds must not be NaN");
+  detail::validate_depth(policy, camera, depth, where);
+  detail::validate_masks(policy, camera, masks, where);
+  mask_filter_result<M> r;
+  r.stats = detail::mask_stats_unchecked(policy, masks, depth, where);
+  const std::uint32_t n = masks.count;
+  r.verdicts = buffer<mask_verdict, M>(policy, n);
+  r.segment_of_mask = buffer<std::uint32_t, M>(policy, n);
+  r.kept = buffer<std::uint32_t, M>(policy, n);
+  const double pixels = static_cast<double>(camera.pixel_count());
+  auto stats = r.stats.view();
+  auto verdicts = r.verdicts.view();
+  auto flags = r.segment_of_mask.view();
+  auto conf = masks.confidence;
+  for_each_index(policy, n, [=] DISC_HD(std::size_t k) {
+    const float c = conf.empty() ? 1.0f : conf[k];
+    verdicts[k] = classify_mask(stats[k], c, config, pixels);
+    flags[k] = verdicts[k] == mask_verdict::kept ? 1u : 0u;
+  });
+  r.kept_count =
+      static_cast<std::uint32_t>(select_indices(policy, n, r.kept, [=] DISC_HD(std::uint32_t k) {
+        return verdicts[k] == mask_verdict::kept;
+      }));
+  r.kept.resize(policy, r.kept_count);
+  exclusive_scan(policy, flags, flags, 0u);
+  for_each_index(policy, n, [=] DISC_HD(std::size_t k) {
+    if (verdicts[k] != mask_verdict::kept) flags[k] = mask_filter_result<M>::no_segment;
+  });
+  r.host_verdicts = to_host(policy, r.verdicts);
+  return r;
+}
+
+}  // namespace disc

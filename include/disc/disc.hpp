@@ -2,6 +2,7 @@
 // links libstb (include it explicitly). Under nvcc, link disc::disc_cuda (cuBLAS for features).
 #pragma once
 
+#include <disc/cluster.hpp>
 #include <disc/core.hpp>
 #include <disc/features.hpp>
 #include <disc/hash.hpp>

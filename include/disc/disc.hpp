@@ -5,6 +5,7 @@
 #include <disc/cluster.hpp>
 #include <disc/core.hpp>
 #include <disc/features.hpp>
+#include <disc/geometry.hpp>
 #include <disc/hash.hpp>
 #include <disc/spatial.hpp>
 #include <disc/voxel.hpp>

@@ -15,3 +15,4 @@ endfunction()
 
 disc_example(disc_voxelize voxelize_cloud/main.cpp)
 target_link_libraries(disc_voxelize PRIVATE disc::stb)
+disc_example(disc_dbscan dbscan_cloud/main.cpp)

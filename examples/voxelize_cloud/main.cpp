@@ -11,6 +11,8 @@
 #include <disc/io.hpp>
 #include <disc/voxel.hpp>
 
+#include "common/cli.hpp"
+
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -23,17 +25,14 @@
 
 namespace {
 
+using namespace disc_examples;
+
 constexpr const char* usage =
     "usage: disc_voxelize INPUT --voxel-size S [--backend host|cuda] [--output OUT.ply]\n"
     "                     [--intrinsics fx,fy,cx,cy --depth-scale K [--depth-invalid V]\n"
     "                      [--pose-file traj.txt [--pose-index i]]]\n"
     "INPUT: .ply, .xyz, .txt or .pts point file, or a 16-bit depth .png (needs --intrinsics and\n"
     "--depth-scale: metres = value / K; V marks invalid pixels besides 0)\n";
-
-/// A bad command line; main prints it with the usage and exits 2.
-struct usage_error {
-  std::string what;
-};
 
 struct options {
   std::string input, output, pose_file, backend = "host";
@@ -43,35 +42,12 @@ struct options {
   std::size_t pose_index = 0;
 };
 
-/// Parses all of `text` as a T, or throws usage_error naming `flag`.
-template <class T>
-T parse(std::string_view text, std::string_view flag) {
-  T value{};
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) {
-    throw usage_error{std::string(flag) + ": '" + std::string(text) + "' is not a valid number"};
-  }
-  return value;
-}
-
-/// Comma-separated floats for `flag`.
-std::vector<float> parse_list(std::string_view text, std::string_view flag) {
-  std::vector<float> values;
-  for (std::size_t start = 0;;) {
-    const std::size_t comma = text.find(',', start);
-    values.push_back(parse<float>(text.substr(start, comma - start), flag));
-    if (comma == std::string_view::npos) return values;
-    start = comma + 1;
-  }
-}
-
 options parse_args(int argc, char** argv) {
   options o;
   for (int i = 1; i < argc; ++i) {
     const std::string_view arg = argv[i];
-    const auto value = [&]() -> std::string_view {
-      if (i + 1 >= argc) throw usage_error{std::string(arg) + " needs a value"};
-      return argv[++i];
+    const auto value = [&] {
+      return flag_value(argc, argv, i);
     };
     if (arg == "--voxel-size")
       o.voxel_size = parse<float>(value(), arg);
@@ -128,11 +104,6 @@ std::vector<disc::vec3f> load_points(const options& o) {
   return disc::io::backproject(depth, k[0], k[1], k[2], k[3], pose);
 }
 
-double ms_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
-
 /// Voxelizes on `policy`, prints the summary and writes the output file if asked.
 template <class Policy>
 std::size_t voxelize_and_report(const Policy& policy, const options& o,
@@ -175,13 +146,6 @@ int run(const options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(parse_args(argc, argv));
-  } catch (const usage_error& e) {
-    std::cerr << "disc_voxelize: " << e.what << "\n" << usage;
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << e.what() << "\n";
-    return 1;
-  }
+  return disc_examples::run_main("disc_voxelize", usage,
+                                 [&] { return run(parse_args(argc, argv)); });
 }

@@ -1,0 +1,67 @@
+// Command-line plumbing shared by the example programs: number parsing, usage errors, timing and
+// the exit-status convention (0 done, 1 disc::error or other failure, 2 bad usage).
+#pragma once
+
+#include <charconv>
+#include <chrono>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace disc_examples {
+
+/// A bad command line: main prints it with the usage and exits 2.
+struct usage_error {
+  std::string what;
+};
+
+/// Parses all of `text` as a T, or throws usage_error naming `flag`.
+template <class T>
+T parse(std::string_view text, std::string_view flag) {
+  T value{};
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) {
+    throw usage_error{std::string(flag) + ": '" + std::string(text) + "' is not a valid number"};
+  }
+  return value;
+}
+
+/// Comma-separated floats for `flag`.
+inline std::vector<float> parse_list(std::string_view text, std::string_view flag) {
+  std::vector<float> values;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = text.find(',', start);
+    values.push_back(parse<float>(text.substr(start, comma - start), flag));
+    if (comma == std::string_view::npos) return values;
+    start = comma + 1;
+  }
+}
+
+/// The value after flag argv[i] (advancing i), or a usage_error.
+inline std::string_view flag_value(int argc, char** argv, int& i) {
+  if (i + 1 >= argc) throw usage_error{std::string(argv[i]) + " needs a value"};
+  return argv[++i];
+}
+
+inline double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+/// Runs `body()` and maps its outcome to the exit status, printing errors to stderr.
+template <class F>
+int run_main(const char* program, const char* usage, F&& body) {
+  try {
+    return body();
+  } catch (const usage_error& e) {
+    std::cerr << program << ": " << e.what << "\n" << usage;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace disc_examples

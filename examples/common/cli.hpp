@@ -45,6 +45,19 @@ inline std::string_view flag_value(int argc, char** argv, int& i) {
   return argv[++i];
 }
 
+/// Handles an argument no flag claimed: the single INPUT, or a usage_error.
+inline void take_input(std::string_view arg, std::string& input) {
+  if (arg.starts_with("--")) throw usage_error{"unknown option " + std::string(arg)};
+  if (!input.empty()) throw usage_error{"more than one INPUT"};
+  input = arg;
+}
+
+/// Checks what every example requires: an INPUT and a known backend.
+inline void require_input_and_backend(const std::string& input, const std::string& backend) {
+  if (input.empty()) throw usage_error{"no INPUT"};
+  if (backend != "host" && backend != "cuda") throw usage_error{"--backend is host or cuda"};
+}
+
 inline double ms_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
       .count();

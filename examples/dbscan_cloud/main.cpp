@@ -44,17 +44,12 @@ options parse_args(int argc, char** argv) {
       o.backend = flag_value(argc, argv, i);
     else if (arg == "--output")
       o.output = flag_value(argc, argv, i);
-    else if (arg.starts_with("--"))
-      throw usage_error{"unknown option " + std::string(arg)};
-    else if (o.input.empty())
-      o.input = arg;
     else
-      throw usage_error{"more than one INPUT"};
+      take_input(arg, o.input);
   }
-  if (o.input.empty()) throw usage_error{"no INPUT"};
+  require_input_and_backend(o.input, o.backend);
   if (!(o.eps > 0)) throw usage_error{"--eps must be given and positive"};
   if (o.min_points < 1) throw usage_error{"--min-points must be given and at least 1"};
-  if (o.backend != "host" && o.backend != "cuda") throw usage_error{"--backend is host or cuda"};
   return o;
 }
 

@@ -65,16 +65,11 @@ options parse_args(int argc, char** argv) {
       o.pose_file = value();
     else if (arg == "--pose-index")
       o.pose_index = parse<std::size_t>(value(), arg);
-    else if (arg.starts_with("--"))
-      throw usage_error{"unknown option " + std::string(arg)};
-    else if (o.input.empty())
-      o.input = arg;
     else
-      throw usage_error{"more than one INPUT"};
+      take_input(arg, o.input);
   }
-  if (o.input.empty()) throw usage_error{"no INPUT"};
+  require_input_and_backend(o.input, o.backend);
   if (!(o.voxel_size > 0)) throw usage_error{"--voxel-size must be given and positive"};
-  if (o.backend != "host" && o.backend != "cuda") throw usage_error{"--backend is host or cuda"};
   if (o.intrinsics && o.intrinsics->size() != 4) throw usage_error{"--intrinsics is fx,fy,cx,cy"};
   if (o.depth_invalid > 65535) throw usage_error{"--depth-invalid is a 16-bit value"};
   return o;

@@ -1,11 +1,12 @@
 // The geometry front end on real frames (Replica 1200x680, 7-Scenes 640x480) with 50 synthetic
-// rectangular masks in a label image: mask statistics + filters, back-projection, normals, and
-// all three together.
+// rectangular masks in a label image: the whole of disc::run_frontend (filters, back-projection,
+// batched DBSCAN, per-segment voxels with normals) and each stage alone.
 #include "support/harness.hpp"
 
 #include <disc/geometry.hpp>
 #include <disc/io/depth_image.hpp>
 #include <disc/io/trajectory.hpp>
+#include <disc/map/frontend.hpp>
 
 #include <random>
 #include <string>
@@ -61,27 +62,50 @@ void frontend(benchmark::State& state, const P& policy) {
   auto label_buf = disc::to_buffer(policy, f.labels);
   const auto depth = disc::depth_view::metres(depth_buf, f.camera.width, f.camera.height);
   const auto masks = disc::frame_masks::from_labels(label_buf, 50, f.camera.width, f.camera.height);
+  const disc::frontend_config cfg;
   auto filtered = disc::filter_masks(policy, f.camera, depth, masks);
-  std::size_t points = 0;
+  const auto pts = disc::backproject_segments(policy, f.camera, depth, f.pose, masks, filtered);
+  const auto vox =
+      disc::voxelize_segments(policy, pts.points, pts.offsets, {}, {}, {0, 0, 0}, {cfg.voxel_size});
+  std::size_t points = pts.size(), voxels = 0;
   disc_bench::timed_loop(
       state, policy, [] {},
       [&] {
-        if (stage == 0 || stage == 1) filtered = disc::filter_masks(policy, f.camera, depth, masks);
-        if (stage == 0 || stage == 2) {
-          points =
-              disc::backproject_segments(policy, f.camera, depth, f.pose, masks, filtered).size();
+        switch (stage) {
+          case 0:
+            voxels = disc::run_frontend(policy, f.camera, depth, f.pose, masks).voxels.size();
+            break;
+          case 1:
+            filtered = disc::filter_masks(policy, f.camera, depth, masks);
+            break;
+          case 2:
+            points =
+                disc::backproject_segments(policy, f.camera, depth, f.pose, masks, filtered).size();
+            break;
+          case 3:
+            (void)disc::compute_normals(policy, f.camera, depth, f.pose);
+            break;
+          case 4:
+            (void)disc::dbscan(policy, vox.centroids, vox.offsets, cfg.dbscan_eps,
+                               cfg.dbscan_min_points);
+            break;
+          default:
+            voxels = disc::voxelize_segments(policy, pts.points, pts.offsets, {}, {}, {0, 0, 0},
+                                             {cfg.voxel_size})
+                         .size();
         }
-        if (stage == 0 || stage == 3) (void)disc::compute_normals(policy, f.camera, depth, f.pose);
       });
-  static const char* stages[] = {"all", "stats+filter", "backproject", "normals"};
+  static const char* stages[] = {"all",     "stats+filter",   "backproject",
+                                 "normals", "dbscan(voxels)", "segment_voxels"};
   state.counters["kept"] = filtered.kept_count;
-  if (points) state.counters["points"] = static_cast<double>(points);
+  state.counters["points"] = static_cast<double>(points);
+  if (voxels) state.counters["voxels"] = static_cast<double>(voxels);
   state.SetLabel(std::string(state.range(0) == 0 ? "replica/" : "7scenes/") + stages[stage]);
 }
 
 DISC_BENCH_BACKENDS(frontend, [](benchmark::internal::Benchmark* b) {
   for (int d = 0; d < 2; ++d)
-    for (int s = 0; s < 4; ++s)
+    for (int s = 0; s < 6; ++s)
       b->Args({d, s});
   b->Iterations(20);
 });

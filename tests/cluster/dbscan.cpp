@@ -289,10 +289,10 @@ TEMPLATE_TEST_CASE("dbscan errors", "[cluster]", DISC_TEST_POLICIES) {
   auto bad_offsets = [&](std::vector<std::uint32_t> o, const char* what) {
     require_disc_error([&] { disc::dbscan(policy, d, disc_test::on(policy, o), 0.1f, 3); }, what);
   };
-  bad_offsets({}, "needs n_segments + 1 entries");
-  bad_offsets({1, 100}, "segment_offsets[0] must be 0");
+  bad_offsets({}, "need n_segments + 1 entries");
+  bad_offsets({1, 100}, "segment offsets[0] must be 0");
   bad_offsets({0, 60, 50, 100}, "nondecreasing, but entry 2 is 50");
-  bad_offsets({0, 99}, "must end at the point count 100");
+  bad_offsets({0, 99}, "must end at the element count 100");
   disc::dbscan_options options;
   options.min_keep_fraction = 1.5;
   require_disc_error([&] { disc::dbscan(policy, d, 0.1f, 3, options); }, "min_keep_fraction");

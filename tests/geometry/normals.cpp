@@ -85,6 +85,32 @@ TEMPLATE_TEST_CASE("normals of planes are exact and face the camera", "[geometry
   }
 }
 
+TEMPLATE_TEST_CASE("normals at a depth step use the pixel's own surface", "[geometry]",
+                   DISC_TEST_POLICIES) {
+  using namespace geometry_normals_test;
+  auto policy = disc_test::make_policy<TestType>();
+  // Left of column 30 a tilted plane at about 2 m, right of it a fronto-parallel one at 3 m, and
+  // a one-pixel spike: every pixel keeps its own plane's normal, the spike has none.
+  const disc::vec3f n0 = unit({0.3f, -0.2f, -1.0f});
+  auto near = plane_depth(n0, {0.0f, 0.0f, 2.0f});
+  const auto far = plane_depth({0, 0, -1}, {0.0f, 0.0f, 3.0f});
+  for (int v = 0; v < H; ++v)
+    for (int u = 30; u < W; ++u)
+      near[static_cast<std::size_t>(v * W + u)] = far[static_cast<std::size_t>(v * W + u)];
+  near[20 * W + 10] = 5.0f;
+  const auto n = normals_of(policy, near);
+  for (int i = 0; i < W * H; ++i) {
+    INFO("pixel " << i % W << ", " << i / W);
+    const auto& m = n[static_cast<std::size_t>(i)];
+    if (i == 20 * W + 10) {
+      CHECK(m == disc::vec3f{0, 0, 0});
+      continue;
+    }
+    const disc::vec3f want = i % W < 30 ? n0 : disc::vec3f{0, 0, -1};
+    CHECK(disc::dot(m, want) > 1.0f - 1e-4f);
+  }
+}
+
 TEMPLATE_TEST_CASE("normals in the world frame and where none exists", "[geometry]",
                    DISC_TEST_POLICIES) {
   using namespace geometry_normals_test;

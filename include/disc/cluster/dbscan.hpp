@@ -40,29 +40,6 @@ struct dbscan_result {
 
 namespace detail {
 
-/// Host copy of the offsets, checked: n_segments + 1 entries, 0 first, nondecreasing, last = n.
-template <class P, class T>
-std::vector<std::uint32_t> checked_offsets(const P& policy, view<T> offsets, std::size_t n,
-                                           const char* where) {
-  require(!offsets.empty(), where, "segment_offsets needs n_segments + 1 entries, got none");
-  auto host = to_host(policy, offsets);
-  std::vector<std::uint32_t> out(host.size());
-  for (std::size_t s = 0; s < host.size(); ++s) {
-    const auto v = static_cast<std::int64_t>(host[s]);
-    const std::int64_t prev = s == 0 ? 0 : static_cast<std::int64_t>(host[s - 1]);
-    require(s > 0 || v == 0, where, "segment_offsets[0] must be 0, got " + std::to_string(v));
-    require(v >= prev, where,
-            "segment_offsets must be nondecreasing, but entry " + std::to_string(s) + " is "
-                + std::to_string(v) + " after " + std::to_string(prev));
-    out[s] = static_cast<std::uint32_t>(v);
-  }
-  const auto last = static_cast<std::int64_t>(host.back());
-  require(last == static_cast<std::int64_t>(n), where,
-          "segment_offsets must end at the point count " + std::to_string(n) + ", got "
-              + std::to_string(last));
-  return out;
-}
-
 /// Checks the scalar arguments and the points' census; returns the grid's cell side.
 template <class P>
 dbscan_census checked_census(const P& policy, view<const vec3f> points, float eps, int min_points,
@@ -137,11 +114,8 @@ dbscan(const P& policy, Points&& points_arg, Offsets&& offsets_arg, float eps, i
                      {},
                      0};
   buffer<std::uint32_t, M> seg(policy, n);
+  detail::expand_segments(policy, offsets.view(), seg.view());
   auto sv = seg.view();
-  auto ov = view<const std::uint32_t>(offsets.view());
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    sv[i] = detail::segment_of(ov, static_cast<std::int64_t>(i));
-  });
   if (n > 0) {
     detail::dbscan_label(policy, points, view<const std::uint32_t>(sv), offsets.view(), census, eps,
                          static_cast<std::uint32_t>(min_points), r);

@@ -15,8 +15,14 @@ namespace disc {
 
 namespace detail {
 
+/// Neighbours whose depth differs by more than this fraction of the pixel's depth lie across a
+/// depth discontinuity (another surface) and are not used for its normal; surfaces seen at up
+/// to about 80 degrees from the viewing ray stay below it at one-pixel spacing.
+inline constexpr float normal_depth_jump = 0.1f;
+
 /// The unit normal at pixel (u, v), oriented towards the camera, rotated by `pose`; zero when
-/// the pixel's depth is invalid or no horizontal or no vertical neighbour has valid depth.
+/// the pixel's depth is invalid or no horizontal or no vertical neighbour has valid depth on the
+/// same surface (see normal_depth_jump).
 DISC_HD inline vec3f pixel_normal(const pinhole_camera& cam, const depth_view& depth,
                                   const rigid_transform& pose, int u, int v) {
   const vec3f zero{0, 0, 0};
@@ -26,7 +32,7 @@ DISC_HD inline vec3f pixel_normal(const pinhole_camera& cam, const depth_view& d
   auto at = [&](int uu, int vv, vec3f& out) {
     if (uu < 0 || vv < 0 || uu >= cam.width || vv >= cam.height) return false;
     const float zz = depth.at(uu, vv);
-    if (zz <= 0.0f) return false;
+    if (zz <= 0.0f || std::abs(zz - z) > normal_depth_jump * z) return false;
     out = cam.unproject(static_cast<float>(uu), static_cast<float>(vv), zz);
     return true;
   };
@@ -85,8 +91,9 @@ buffer<vec3f, memory_space_t<P>> normals_unchecked(const P& policy, const pinhol
 
 /// The unit normal of every pixel (row-major) in the camera frame, oriented towards the camera
 /// (dot(n, ray) < 0): normalised cross(right - p, lower - p) of the back-projected neighbours,
-/// falling back to p - left and p - upper at borders and invalid neighbours; (0, 0, 0) where the
-/// pixel or both neighbours of a direction lack valid depth. Throws disc::error for an invalid
+/// falling back to p - left and p - upper at borders, invalid neighbours and depth jumps
+/// (detail::normal_depth_jump); (0, 0, 0) where the pixel or both neighbours of a direction lack
+/// valid depth on the same surface. Throws disc::error for an invalid
 /// camera, a depth image of another size or unreachable memory.
 template <execution_policy P>
 buffer<vec3f, memory_space_t<P>> compute_normals(const P& policy, const pinhole_camera& camera,

@@ -4,25 +4,12 @@
 
 #include <disc/cluster/detail/grid.hpp>
 #include <disc/cluster/detail/union_find.hpp>
+#include <disc/core/detail/csr.hpp>
 
 #include <cstdint>
 #include <limits>
 
 namespace disc::detail {
-
-/// The s with offsets[s] <= x < offsets[s + 1] (offsets nondecreasing, x < offsets.back()).
-template <class T>
-DISC_HD std::uint32_t segment_of(view<const T> offsets, std::int64_t x) {
-  std::size_t lo = 0, hi = offsets.size();  // first entry > x
-  while (lo < hi) {
-    const std::size_t mid = lo + (hi - lo) / 2;
-    if (static_cast<std::int64_t>(offsets[mid]) <= x)
-      lo = mid + 1;
-    else
-      hi = mid;
-  }
-  return static_cast<std::uint32_t>(lo - 1);
-}
 
 /// core[order[j]] = 1 when sorted point j has at least min_points points within eps (itself
 /// included). Counting stops at min_points.

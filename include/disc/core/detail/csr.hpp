@@ -1,0 +1,62 @@
+// Compressed-row (CSR) segment offsets: validation of caller offsets and the segment of an
+// element, shared by every per-segment stage.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/copy.hpp>
+#include <disc/core/error.hpp>
+#include <disc/core/view.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace disc::detail {
+
+/// The s with offsets[s] <= x < offsets[s + 1] (offsets nondecreasing, x < offsets.back()).
+template <class T>
+DISC_HD std::uint32_t segment_of(view<const T> offsets, std::int64_t x) {
+  std::size_t lo = 0, hi = offsets.size();  // first entry > x
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (static_cast<std::int64_t>(offsets[mid]) <= x)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
+  return static_cast<std::uint32_t>(lo - 1);
+}
+
+/// Host copy of caller offsets, checked: n_segments + 1 entries, 0 first, nondecreasing, the
+/// last equal to the element count n.
+template <class P, class T>
+std::vector<std::uint32_t> checked_offsets(const P& policy, view<T> offsets, std::size_t n,
+                                           const char* where) {
+  require(!offsets.empty(), where, "segment offsets need n_segments + 1 entries, got none");
+  auto host = to_host(policy, offsets);
+  std::vector<std::uint32_t> out(host.size());
+  for (std::size_t s = 0; s < host.size(); ++s) {
+    const auto v = static_cast<std::int64_t>(host[s]);
+    const std::int64_t prev = s == 0 ? 0 : static_cast<std::int64_t>(host[s - 1]);
+    require(s > 0 || v == 0, where, "segment offsets[0] must be 0, got " + std::to_string(v));
+    require(v >= prev, where,
+            "segment offsets must be nondecreasing, but entry " + std::to_string(s) + " is "
+                + std::to_string(v) + " after " + std::to_string(prev));
+    out[s] = static_cast<std::uint32_t>(v);
+  }
+  const auto last = static_cast<std::int64_t>(host.back());
+  require(last == static_cast<std::int64_t>(n), where,
+          "segment offsets must end at the element count " + std::to_string(n) + ", got "
+              + std::to_string(last));
+  return out;
+}
+
+/// seg[i] = the segment of element i, for every element of the (checked) offsets.
+template <class P>
+void expand_segments(const P& policy, view<const std::uint32_t> offsets, view<std::uint32_t> seg) {
+  for_each_index(policy, seg.size(), [=] DISC_HD(std::size_t i) {
+    seg[i] = segment_of(offsets, static_cast<std::int64_t>(i));
+  });
+}
+
+}  // namespace disc::detail

@@ -1,0 +1,171 @@
+// The passes of voxelize_segments: the kept points' census, the (segment, voxel) sort, runs and
+// their sums, and the per-voxel outputs.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/copy.hpp>
+#include <disc/core/numeric.hpp>
+#include <disc/core/sort.hpp>
+#include <disc/geometry/normals.hpp>
+#include <disc/voxel/detail/voxelize_impl.hpp>
+#include <disc/voxel/voxel_key.hpp>
+
+#include <cstdint>
+
+namespace disc::detail {
+
+/// A (segment, voxel) run's sums: point offsets from the voxel corner, normals, unit viewing
+/// directions and the count.
+struct segment_voxel_sum {
+  vec3f offset{}, normal{}, view_dir{};
+  std::uint32_t count = 0;
+  DISC_HD friend segment_voxel_sum operator+(const segment_voxel_sum& a,
+                                             const segment_voxel_sum& b) {
+    return {a.offset + b.offset, a.normal + b.normal, a.view_dir + b.view_dir, a.count + b.count};
+  }
+};
+
+/// What the voxelization reads per point: position, segment, keep flag and normal.
+struct segment_point_source {
+  view<const vec3f> points;
+  view<const std::uint32_t> segment;  ///< per point
+  view<const std::uint8_t> keep;      ///< per point, or empty: all kept
+  view<const vec3f> normals;          ///< per point, or empty: zero normals
+  float voxel_size = 0;
+
+  DISC_HD bool kept(std::size_t i, voxel_key& k) const {
+    if (!keep.empty() && keep[i] == 0) return false;
+    return voxel_of(points[i], voxel_size, k) == voxel_status::ok;
+  }
+};
+
+/// Census of the kept points only (non-finite, out of range, voxel bounds).
+template <class P>
+point_census kept_census(const P& policy, const segment_point_source& src) {
+  return transform_reduce(
+      policy, src.points.size(),
+      [=] DISC_HD(std::size_t i) {
+        point_census c;
+        if (!src.keep.empty() && src.keep[i] == 0) return c;
+        voxel_key k;
+        const voxel_status st = voxel_of(src.points[i], src.voxel_size, k);
+        c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
+        c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
+        if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
+        return c;
+      },
+      point_census{}, plus{});
+}
+
+/// The ids of the kept points in (segment, voxel key) order, stable in point order.
+template <class P, class M = memory_space_t<P>>
+buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_point_source& src,
+                                             const point_census& c) {
+  buffer<std::uint32_t, M> ids(policy, src.points.size());
+  const std::size_t m =
+      select_indices(policy, src.points.size(), ids, [=] DISC_HD(std::uint32_t i) {
+        voxel_key k;
+        return src.kept(i, k);
+      });
+  ids.resize(policy, m);
+  auto iv = ids.view();
+  buffer<std::uint64_t, M> keys(policy, m);
+  auto kv = keys.view();
+  if (frame_key_code::fits(c.lo, c.hi)) {
+    const frame_key_code code{c.lo, std::uint32_t(c.hi.y - c.lo.y + 1),
+                              std::uint32_t(c.hi.z - c.lo.z + 1)};
+    for_each_index(policy, m, [=] DISC_HD(std::size_t j) {
+      voxel_key k;
+      voxel_of(src.points[iv[j]], src.voxel_size, k);
+      kv[j] = (std::uint64_t{src.segment[iv[j]]} << 32) | code.encode(k);
+    });
+    sort_by_key(policy, keys, ids);
+    return ids;
+  }
+  for_each_index(policy, m, [=] DISC_HD(std::size_t j) {
+    voxel_key k;
+    voxel_of(src.points[iv[j]], src.voxel_size, k);
+    kv[j] = k.bits;
+  });
+  sort_by_key(policy, keys, ids);
+  buffer<std::uint32_t, M> seg(policy, m);
+  gather(policy, ids, src.segment, seg);
+  sort_by_key(policy, seg, ids);  // stable: the voxel order within a segment survives
+  return ids;
+}
+
+/// Per sorted point j: 1 where a new (segment, voxel) run starts, and its contribution.
+template <class P>
+void segment_voxel_heads(const P& policy, const segment_point_source& src,
+                         view<const std::uint32_t> ids, vec3f camera_centre,
+                         view<std::uint32_t> head, view<segment_voxel_sum> sums) {
+  for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t j) {
+    const std::uint32_t i = ids[j];
+    voxel_key k, prev;
+    voxel_of(src.points[i], src.voxel_size, k);
+    bool first = j == 0;
+    if (!first) {
+      voxel_of(src.points[ids[j - 1]], src.voxel_size, prev);
+      first = prev != k || src.segment[ids[j - 1]] != src.segment[i];
+    }
+    head[j] = first ? 1u : 0u;
+    const vec3f p = src.points[i];
+    sums[j] = {p - k.corner(src.voxel_size), src.normals.empty() ? vec3f{0, 0, 0} : src.normals[i],
+               normalized_or_zero(p - camera_centre), 1u};
+  });
+}
+
+/// Reduces the sorted points' runs into the voxels of `out` (keys, counts, centroids, normals,
+/// view directions) and the per-segment offsets.
+template <class P, class Out>
+void finish_segment_voxels(const P& policy, const segment_point_source& src,
+                           const buffer<std::uint32_t, memory_space_t<P>>& ids, vec3f camera_centre,
+                           Out& out) {
+  using M = memory_space_t<P>;
+  const std::size_t m = ids.size();
+  buffer<std::uint32_t, M> run(policy, m);
+  buffer<segment_voxel_sum, M> contrib(policy, m);
+  segment_voxel_heads(policy, src, ids.view(), camera_centre, run.view(), contrib.view());
+  inclusive_scan(policy, run, run);  // run id + 1
+  buffer<std::uint32_t, M> run_ids(policy, m);
+  buffer<segment_voxel_sum, M> sums(policy, m);
+  const std::size_t u = reduce_by_key(policy, run, contrib, run_ids, sums, plus{});
+  buffer<std::uint32_t, M> first(policy, u), voxel_segment(policy, u);
+  auto rv = run.view();
+  auto fv = first.view();
+  for_each_index(policy, m, [=] DISC_HD(std::size_t j) {
+    if (j == 0 || rv[j] != rv[j - 1]) fv[rv[j] - 1] = static_cast<std::uint32_t>(j);
+  });
+  out.keys = buffer<voxel_key, M>(policy, u);
+  out.counts = buffer<std::uint32_t, M>(policy, u);
+  out.centroids = buffer<vec3f, M>(policy, u);
+  out.normals = buffer<vec3f, M>(policy, u);
+  out.view_dirs = buffer<vec3f, M>(policy, u);
+  auto iv = ids.view();
+  auto sv = sums.view();
+  auto kv = out.keys.view();
+  auto cv = out.counts.view();
+  auto gv = out.centroids.view();
+  auto nv = out.normals.view();
+  auto dv = out.view_dirs.view();
+  auto segv = voxel_segment.view();
+  for_each_index(policy, u, [=] DISC_HD(std::size_t r) {
+    const std::uint32_t i = iv[fv[r]];
+    voxel_key k;
+    voxel_of(src.points[i], src.voxel_size, k);
+    const segment_voxel_sum s = sv[r];
+    kv[r] = k;
+    cv[r] = s.count;
+    gv[r] = k.corner(src.voxel_size) + s.offset * (1.0f / static_cast<float>(s.count));
+    nv[r] = normalized_or_zero(s.normal);
+    dv[r] = normalized_or_zero(s.view_dir);
+    segv[r] = src.segment[i];
+  });
+  out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{out.segment_count} + 1);
+  buffer<std::uint32_t, M> queries(policy, std::size_t{out.segment_count} + 1);
+  sequence(policy, queries, 0u);
+  lower_bound(policy, voxel_segment, queries, out.offsets);
+}
+
+}  // namespace disc::detail

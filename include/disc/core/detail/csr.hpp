@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/copy.hpp>
 #include <disc/core/error.hpp>
+#include <disc/core/numeric.hpp>
 #include <disc/core/view.hpp>
 
 #include <cstdint>
@@ -56,6 +57,29 @@ template <class P>
 void expand_segments(const P& policy, view<const std::uint32_t> offsets, view<std::uint32_t> seg) {
   for_each_index(policy, seg.size(), [=] DISC_HD(std::size_t i) {
     seg[i] = segment_of(offsets, static_cast<std::int64_t>(i));
+  });
+}
+
+/// Fills offsets (n + 1 entries) for n ranges of sizes size_of(r) and returns their total.
+/// Blocks for the total.
+template <class P, class SizeOf>
+std::size_t range_offsets(const P& policy, std::size_t n, SizeOf size_of,
+                          view<std::uint32_t> offsets) {
+  for_each_index(policy, n + 1, [=] DISC_HD(std::size_t r) {
+    offsets[r] = r < n ? static_cast<std::uint32_t>(size_of(r)) : 0u;
+  });
+  exclusive_scan(policy, offsets, offsets, 0u);
+  return to_host(policy, offsets.subview(n, 1))[0];
+}
+
+/// Calls f(r, k, t) for element k of range r, t = offsets[r] + k, for every element of the
+/// ranges (one thread per element, so long ranges spread over the machine).
+template <class P, class F>
+void for_each_range_element(const P& policy, view<const std::uint32_t> offsets, std::size_t total,
+                            F f) {
+  for_each_index(policy, total, [=] DISC_HD(std::size_t t) {
+    const std::uint32_t r = segment_of(offsets, static_cast<std::int64_t>(t));
+    f(r, static_cast<std::uint32_t>(t - offsets[r]), t);
   });
 }
 

@@ -1,0 +1,250 @@
+// Applies a frame plan to the instance map: each changed component's voxel union is written once
+// at the end of the heap, survivors' records are rebuilt from their members, merged instances
+// point to their survivor, and the feature banks append, fuse and merge.
+#pragma once
+
+#include <disc/core.hpp>
+#include <disc/core/detail/csr.hpp>
+#include <disc/map/detail/associate.hpp>
+#include <disc/map/instance_map.hpp>
+
+#include <cstdint>
+
+namespace disc::detail {
+
+/// The union of two boxes, as a reduction operator.
+struct box_union {
+  DISC_HD aabb<float> operator()(const aabb<float>& a, const aabb<float>& b) const {
+    return merge(a, b);
+  }
+};
+
+/// The first i in sorted[0, n) with sorted[i] >= x.
+DISC_HD inline std::uint32_t lower_index(view<const std::uint32_t> sorted, std::uint32_t x) {
+  std::size_t lo = 0, hi = sorted.size();
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (sorted[mid] < x)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
+  return static_cast<std::uint32_t>(lo);
+}
+
+/// The changed components' voxels: unique (survivor, voxel) pairs grouped by survivor.
+template <memory_space M>
+struct component_voxels {
+  buffer<std::uint64_t, M> keys;       ///< voxel key bits
+  buffer<std::uint32_t, M> survivor;   ///< per voxel
+  buffer<std::uint32_t, M> survivors;  ///< unique, ascending
+  buffer<aabb<float>, M> boxes;        ///< per survivor
+  buffer<std::uint32_t, M> start;      ///< per survivor + 1: first voxel
+};
+
+template <class P, class M = memory_space_t<P>>
+component_voxels<M> gather_component_voxels(const P& policy, const node_voxels& nv,
+                                            const frame_plan<M>& plan, float voxel_size) {
+  const std::size_t changed = plan.nodes.size();
+  auto cn = plan.nodes.view();
+  auto sv = plan.survivor.view();
+  buffer<std::uint32_t, M> offsets(policy, changed + 1);
+  const std::size_t total = range_offsets(
+      policy, changed, [=] DISC_HD(std::size_t j) { return nv.size(cn[j]); }, offsets.view());
+  buffer<std::uint64_t, M> keys(policy, total);
+  buffer<std::uint32_t, M> surv(policy, total);
+  auto kv = keys.view();
+  auto uv = surv.view();
+  for_each_range_element(policy, offsets.view(), total,
+                         [=] DISC_HD(std::uint32_t j, std::uint32_t k, std::size_t t) {
+                           kv[t] = nv.at(cn[j], k).bits;
+                           uv[t] = sv[j];
+                         });
+  sort_by_key(policy, keys, surv);
+  sort_by_key(policy, surv, keys);  // stable: voxels stay ascending within a survivor
+  buffer<std::uint32_t, M> keep(policy, total);
+  const std::size_t u = select_indices(policy, total, keep, [=] DISC_HD(std::uint32_t j) {
+    return j == 0 || uv[j] != uv[j - 1] || kv[j] != kv[j - 1];
+  });
+  component_voxels<M> out{buffer<std::uint64_t, M>(policy, u), buffer<std::uint32_t, M>(policy, u),
+                          buffer<std::uint32_t, M>(policy, u), buffer<aabb<float>, M>(policy, u),
+                          buffer<std::uint32_t, M>(policy, u + 1)};
+  gather(policy, keep.view().first(u), keys, out.keys);
+  gather(policy, keep.view().first(u), surv, out.survivor);
+  buffer<aabb<float>, M> cubes(policy, u);
+  auto ck = out.keys.view();
+  auto cb = cubes.view();
+  for_each_index(policy, u, [=] DISC_HD(std::size_t i) {
+    const vec3f lo = voxel_key{ck[i]}.corner(voxel_size);
+    cb[i] = {lo, lo + vec3f{voxel_size, voxel_size, voxel_size}};
+  });
+  const std::size_t r =
+      reduce_by_key(policy, out.survivor, cubes, out.survivors, out.boxes, box_union{});
+  out.survivors.resize(policy, r);
+  out.boxes.resize(policy, r);
+  auto os = out.survivor.view();
+  select_indices(policy, u, out.start.view().first(u),
+                 [=] DISC_HD(std::uint32_t i) { return i == 0 || os[i] != os[i - 1]; });
+  out.start.resize(policy, r + 1);
+  fill(policy, out.start.view().subview(r, 1), static_cast<std::uint32_t>(u));
+  return out;
+}
+
+/// Survivors' observation sums and first and last frames from their members' old records
+/// (a segment counts as one observation in `frame`).
+template <class P, class M>
+void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
+                   view<const std::uint32_t> survivors, std::uint32_t frame,
+                   view<std::uint32_t> obs, view<std::uint32_t> first, view<std::uint32_t> last) {
+  fill(policy, obs, 0u);
+  fill(policy, first, ~0u);
+  fill(policy, last, 0u);
+  auto cn = plan.nodes.view();
+  auto sv = plan.survivor.view();
+  for_each_index(policy, plan.nodes.size(), [=] DISC_HD(std::size_t j) {
+    const std::uint32_t p = lower_index(survivors, sv[j]);
+    const std::uint32_t n = cn[j];
+    if (nv.is_instance(n)) {
+      const instance_record& r = nv.records[nv.active[n]];
+      atomic_fetch_add(obs[p], r.observations);
+      atomic_fetch_min(first[p], r.first_frame);
+      atomic_fetch_max(last[p], r.last_frame);
+    } else {
+      atomic_fetch_add(obs[p], 1u);
+      atomic_fetch_min(first[p], frame);
+      atomic_fetch_max(last[p], frame);
+    }
+  });
+}
+
+/// Writes the component voxels into the heap and rebuilds the survivors' records; merged
+/// instances point to their survivor. Returns the number of instances merged away.
+template <class P, class M>
+std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_voxels& nv,
+                           const frame_plan<M>& plan, const component_voxels<M>& cv,
+                           std::uint32_t frame) {
+  const std::size_t r = cv.survivors.size(), u = cv.keys.size();
+  buffer<std::uint32_t, M> obs(policy, r), first(policy, r), last(policy, r);
+  member_totals(policy, nv, plan, cv.survivors.view(), frame, obs.view(), first.view(),
+                last.view());
+  auto cn = plan.nodes.view();
+  auto sv = plan.survivor.view();
+  const std::size_t old_voxels = transform_reduce(
+      policy, plan.nodes.size(),
+      [=] DISC_HD(std::size_t j) -> std::size_t {
+        return nv.is_instance(cn[j]) ? nv.size(cn[j]) : 0u;
+      },
+      std::size_t{0}, plus{});
+  const std::size_t merged = transform_reduce(
+      policy, plan.nodes.size(),
+      [=] DISC_HD(std::size_t j) -> std::size_t {
+        return nv.is_instance(cn[j]) && nv.active[cn[j]] != sv[j] ? 1u : 0u;
+      },
+      std::size_t{0}, plus{});
+  map.reserve_more(policy, plan.new_instances, u);  // may compact or move: nv is stale now
+  auto heap = map.heap_storage();
+  auto ck = cv.keys.view();
+  const std::size_t fresh = map.heap_used();
+  for_each_index(policy, u, [=] DISC_HD(std::size_t i) { heap[fresh + i] = voxel_key{ck[i]}; });
+  auto rec = map.records_storage();
+  auto surv = cv.survivors.view();
+  auto boxes = cv.boxes.view();
+  auto st = cv.start.view();
+  auto ob = obs.view();
+  auto fi = first.view();
+  auto la = last.view();
+  for_each_index(policy, r, [=] DISC_HD(std::size_t p) {
+    instance_record& x = rec[surv[p]];
+    x.voxel_begin = static_cast<std::uint32_t>(fresh + st[p]);
+    x.voxel_count = st[p + 1] - st[p];
+    x.box = boxes[p];
+    x.observations = ob[p];
+    x.first_frame = fi[p];
+    x.last_frame = la[p];
+    x.parent = surv[p];
+    x.alive = 1;
+  });
+  const auto active = nv.active;
+  for_each_index(policy, plan.nodes.size(), [=] DISC_HD(std::size_t j) {
+    if (cn[j] >= active.size() || active[cn[j]] == sv[j]) return;
+    instance_record& x = rec[active[cn[j]]];
+    x.alive = 0;
+    x.parent = sv[j];
+  });
+  map.commit(map.size() + plan.new_instances, fresh + u,
+             map.alive_count() + plan.new_instances - merged, map.voxel_count() - old_voxels + u);
+  return merged;
+}
+
+/// The frame's segment features: rows per segment node (DINO descriptor, CLIP feature) and the
+/// CLIP view quality.
+struct segment_features {
+  view<const float> dino;     ///< segment nodes x dino channels
+  view<const float> clip;     ///< segment nodes x clip channels
+  view<const float> quality;  ///< per segment node
+};
+
+/// Appends the new instances' first observations, fuses the other segments into their
+/// survivors and merges absorbed instances, in both banks.
+template <class P, class M, class DinoRule, class ClipRule>
+void apply_features(const P& policy, instance_map<M>& map, const node_voxels& nv,
+                    const frame_plan<M>& plan, const segment_features& sf, DinoRule dino_rule,
+                    ClipRule clip_rule) {
+  const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
+  auto cn = plan.nodes.view();
+  auto sv = plan.survivor.view();
+  auto nr = plan.new_roots.view();
+  auto rows_of = [&](view<const std::uint32_t> nodes, view<const float> rows, std::size_t c) {
+    buffer<float, M> out(policy, nodes.size() * c);
+    auto ov = out.view();
+    for_each_index(policy, nodes.size() * c, [=] DISC_HD(std::size_t i) {
+      ov[i] = rows[std::size_t{nodes[i / c] - a} * c + i % c];
+    });
+    return out;
+  };
+  auto quality_of = [&](view<const std::uint32_t> nodes) {
+    buffer<float, M> out(policy, nodes.size());
+    auto ov = out.view();
+    auto q = sf.quality;
+    for_each_index(policy, nodes.size(), [=] DISC_HD(std::size_t i) { ov[i] = q[nodes[i] - a]; });
+    return out;
+  };
+  const std::size_t cd = map.dino().channels(), cc = map.clip().channels();
+  if (plan.new_instances > 0) {
+    const auto q = quality_of(nr);
+    map.dino_storage().append(policy, rows_of(nr, sf.dino, cd), q);
+    map.clip_storage().append(policy, rows_of(nr, sf.clip, cc), q);
+  }
+  // Segments that joined an existing instance or a new one they do not found.
+  buffer<std::uint32_t, M> fused(policy, plan.nodes.size());
+  const std::size_t nf =
+      select_indices(policy, plan.nodes.size(), fused, [=] DISC_HD(std::uint32_t j) {
+        const std::uint32_t n = cn[j];
+        return n >= a && !(lower_index(nr, n) < nr.size() && nr[lower_index(nr, n)] == n);
+      });
+  if (nf > 0) {
+    auto fv = fused.view().first(nf);
+    buffer<std::uint32_t, M> nodes(policy, nf), targets(policy, nf);
+    gather(policy, fv, plan.nodes, nodes);
+    gather(policy, fv, plan.survivor, targets);
+    const auto q = quality_of(nodes.view());
+    map.dino_storage().fuse(policy, dino_rule, targets, rows_of(nodes.view(), sf.dino, cd), q);
+    map.clip_storage().fuse(policy, clip_rule, targets, rows_of(nodes.view(), sf.clip, cc), q);
+  }
+  buffer<std::uint32_t, M> merged(policy, plan.nodes.size());
+  const auto active = nv.active;
+  const std::size_t nm =
+      select_indices(policy, plan.nodes.size(), merged,
+                     [=] DISC_HD(std::uint32_t j) { return cn[j] < a && active[cn[j]] != sv[j]; });
+  if (nm > 0) {
+    auto mv = merged.view().first(nm);
+    buffer<std::uint32_t, M> sources(policy, nm), destinations(policy, nm);
+    auto so = sources.view();
+    for_each_index(policy, nm, [=] DISC_HD(std::size_t i) { so[i] = active[cn[mv[i]]]; });
+    gather(policy, mv, plan.survivor, destinations);
+    map.dino_storage().merge(policy, dino_rule, sources, destinations);
+    map.clip_storage().merge(policy, clip_rule, sources, destinations);
+  }
+}
+
+}  // namespace disc::detail

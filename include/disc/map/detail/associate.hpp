@@ -1,0 +1,136 @@
+// The per-frame decisions: which overlapping node pairs unite (overlap ratio and DINO gate),
+// union-find over all of them at once, and the survivor of every changed node. Components do not
+// depend on the order of segments or pairs; a component's survivor is its smallest instance id,
+// or a new id when it holds only segments.
+#pragma once
+
+#include <disc/cluster/detail/union_find.hpp>
+#include <disc/core.hpp>
+#include <disc/map/detail/overlap.hpp>
+
+#include <cstdint>
+
+namespace disc::detail {
+
+/// Thresholds of a union: segment-instance pairs (association) and the others (merges).
+struct association_rule {
+  float assoc_overlap = 0.25f;
+  float assoc_dino = 0.5f;
+  float merge_overlap = 0.5f;
+  float merge_dino = 0.5f;
+  /// Merges need the ratio in both directions (shared / larger set), as BBQ's final merge.
+  bool both_directions = false;
+};
+
+/// Descriptor rows of the nodes: instances from the DINO bank, segments from the frame.
+struct node_descriptors {
+  view<const std::uint32_t> active;
+  view<const float> instance_rows;  ///< bank rows, indexed by instance id
+  view<const float> segment_rows;   ///< one row per segment node
+  std::uint32_t channels = 0;
+
+  DISC_HD const float* row(std::uint32_t n) const {
+    return n < active.size() ? instance_rows.data() + std::size_t{active[n]} * channels
+                             : segment_rows.data() + (n - active.size()) * std::size_t{channels};
+  }
+};
+
+DISC_HD inline float cosine(const float* a, const float* b, std::uint32_t c) {
+  float ab = 0, aa = 0, bb = 0;
+  for (std::uint32_t i = 0; i < c; ++i) {
+    ab += a[i] * b[i];
+    aa += a[i] * a[i];
+    bb += b[i] * b[i];
+  }
+  return aa > 0 && bb > 0 ? ab / (sqrtf(aa) * sqrtf(bb)) : 0.0f;
+}
+
+/// Whether overlapping nodes a < b unite: the larger of the two directional overlap ratios (the
+/// smaller with both_directions, for merges) and the DINO cosine against the pair kind's
+/// thresholds.
+DISC_HD inline bool unites(const node_voxels& nv, const node_descriptors& nd,
+                           const association_rule& rule, std::uint32_t a, std::uint32_t b,
+                           std::uint32_t shared) {
+  const float sa = static_cast<float>(nv.size(a)), sb = static_cast<float>(nv.size(b));
+  const bool assoc = nv.is_instance(a) != nv.is_instance(b);
+  const bool strict = rule.both_directions && !assoc;
+  const float ratio = static_cast<float>(shared) / ((sa < sb) != strict ? sa : sb);
+  if (ratio < (assoc ? rule.assoc_overlap : rule.merge_overlap)) return false;
+  return cosine(nd.row(a), nd.row(b), nd.channels) >= (assoc ? rule.assoc_dino : rule.merge_dino);
+}
+
+/// The frame's components: root[n] per node (the smallest node of its component).
+template <class P, class M = memory_space_t<P>>
+buffer<std::uint32_t, M> unite_nodes(const P& policy, const node_voxels& nv,
+                                     const node_descriptors& nd, const association_rule& rule,
+                                     const node_overlaps<M>& ov, std::size_t& unions) {
+  const std::uint32_t n = nv.nodes();
+  buffer<std::uint32_t, M> parent(policy, n);
+  sequence(policy, parent, 0u);
+  buffer<std::uint32_t, M> passed(policy, 1);
+  fill(policy, passed, 0u);
+  auto pv = parent.view();
+  auto pairs = ov.pairs.view();
+  auto shared = ov.shared.view();
+  auto cnt = passed.view();
+  for_each_index(policy, ov.size, [=] DISC_HD(std::size_t i) {
+    const std::uint32_t a = pair_first(pairs[i]), b = pair_second(pairs[i]);
+    if (!unites(nv, nd, rule, a, b, shared[i])) return;
+    uf_unite(pv, a, b);
+    atomic_fetch_add(cnt[0], 1u);
+  });
+  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+    pv[i] = uf_find(pv, static_cast<std::uint32_t>(i));
+  });
+  unions = to_host(policy, passed)[0];
+  return parent;
+}
+
+/// What a frame changes: every node whose component holds a segment or several instances, with
+/// the id it ends up as.
+template <memory_space M>
+struct frame_plan {
+  buffer<std::uint32_t, M> nodes;      ///< changed nodes, ascending
+  buffer<std::uint32_t, M> survivor;   ///< per changed node: its component's id
+  buffer<std::uint32_t, M> new_roots;  ///< segment nodes that found a new instance, ascending
+  std::size_t new_instances = 0;
+};
+
+/// The survivors of the changed nodes; new instances get ids first_new, first_new + 1, ... in
+/// the order of their smallest segment node.
+template <class P, class M = memory_space_t<P>>
+frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, view<const std::uint32_t> root,
+                         std::uint32_t first_new) {
+  const std::uint32_t n = nv.nodes();
+  const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
+  buffer<std::uint32_t, M> comp_size(policy, n);
+  fill(policy, comp_size, 0u);
+  auto cs = comp_size.view();
+  for_each_index(policy, n, [=] DISC_HD(std::size_t i) { atomic_fetch_add(cs[root[i]], 1u); });
+  frame_plan<M> plan;
+  plan.nodes = buffer<std::uint32_t, M>(policy, n);
+  const std::size_t changed = select_indices(
+      policy, n, plan.nodes, [=] DISC_HD(std::uint32_t i) { return i >= a || cs[root[i]] >= 2; });
+  plan.nodes.resize(policy, changed);
+  plan.new_roots = buffer<std::uint32_t, M>(policy, n);
+  plan.new_instances = select_indices(
+      policy, n, plan.new_roots, [=] DISC_HD(std::uint32_t i) { return i >= a && root[i] == i; });
+  plan.new_roots.resize(policy, plan.new_instances);
+  buffer<std::uint32_t, M> new_id(policy, n);
+  auto ni = new_id.view();
+  auto nr = plan.new_roots.view();
+  for_each_index(policy, plan.new_instances, [=] DISC_HD(std::size_t p) {
+    ni[nr[p]] = first_new + static_cast<std::uint32_t>(p);
+  });
+  plan.survivor = buffer<std::uint32_t, M>(policy, changed);
+  auto sv = plan.survivor.view();
+  auto cn = plan.nodes.view();
+  const auto active = nv.active;
+  for_each_index(policy, changed, [=] DISC_HD(std::size_t j) {
+    const std::uint32_t r = root[cn[j]];
+    sv[j] = r < a ? active[r] : ni[r];
+  });
+  return plan;
+}
+
+}  // namespace disc::detail

@@ -1,0 +1,203 @@
+// A frame's segments as mapper nodes (enough voxels, boxes), their DINO descriptors and
+// distinctiveness-pooled CLIP features with view quality, the frame checks, and the small
+// map-wide passes of finalize.
+#pragma once
+
+#include <disc/features/distinctiveness.hpp>
+#include <disc/features/mask_pooling.hpp>
+#include <disc/features/view_quality.hpp>
+#include <disc/map/detail/apply.hpp>
+#include <disc/map/frontend.hpp>
+#include <disc/map/mapper_config.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace disc::detail {
+
+/// The front end's segments that are integrated.
+template <memory_space M>
+struct segment_nodes {
+  buffer<std::uint32_t, M> begin;        ///< first voxel in the front end's voxels
+  buffer<std::uint32_t, M> voxel_count;  ///< voxels
+  buffer<std::uint32_t, M> mask;         ///< the frame's mask index
+  buffer<aabb<float>, M> boxes;          ///< union of the voxels' cubes
+  std::size_t count = 0;
+};
+
+template <class P, class M>
+segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
+                                 std::uint32_t min_voxels) {
+  const std::size_t s = fe.voxels.segment_count;
+  auto off = fe.voxels.offsets.view();
+  segment_nodes<M> out;
+  buffer<std::uint32_t, M> ids(policy, s);
+  out.count = select_indices(policy, s, ids, [=] DISC_HD(std::uint32_t i) {
+    return off[i + 1] - off[i] >= (min_voxels > 0 ? min_voxels : 1u);
+  });
+  const std::size_t n = out.count;
+  out.begin = buffer<std::uint32_t, M>(policy, n);
+  out.voxel_count = buffer<std::uint32_t, M>(policy, n);
+  out.mask = buffer<std::uint32_t, M>(policy, n);
+  out.boxes = buffer<aabb<float>, M>(policy, n);
+  auto iv = ids.view();
+  auto bv = out.begin.view();
+  auto cv = out.voxel_count.view();
+  auto mv = out.mask.view();
+  auto kept = fe.filtered.kept.view();
+  for_each_index(policy, n, [=] DISC_HD(std::size_t j) {
+    bv[j] = off[iv[j]];
+    cv[j] = off[iv[j] + 1] - off[iv[j]];
+    mv[j] = kept[iv[j]];
+  });
+  buffer<std::uint32_t, M> offsets(policy, n + 1);
+  const std::size_t total = range_offsets(
+      policy, n, [=] DISC_HD(std::size_t j) { return cv[j]; }, offsets.view());
+  buffer<std::uint32_t, M> owner(policy, total), unique_owner(policy, total);
+  buffer<aabb<float>, M> cubes(policy, total);
+  auto ow = owner.view();
+  auto cu = cubes.view();
+  auto keys = fe.voxels.keys.view();
+  const float size = fe.voxels.voxel_size;
+  for_each_range_element(policy, offsets.view(), total,
+                         [=] DISC_HD(std::uint32_t j, std::uint32_t k, std::size_t t) {
+                           const vec3f lo = keys[bv[j] + k].corner(size);
+                           ow[t] = j;
+                           cu[t] = {lo, lo + vec3f{size, size, size}};
+                         });
+  buffer<aabb<float>, M> boxes(policy, total);
+  reduce_by_key(policy, owner, cubes, unique_owner, boxes, box_union{});
+  boxes.resize(policy, n);
+  out.boxes = std::move(boxes);
+  return out;
+}
+
+/// Per segment node: DINO and CLIP rows and the CLIP view quality.
+template <memory_space M>
+struct frame_feature_rows {
+  buffer<float, M> dino, clip, quality;
+  [[nodiscard]] segment_features rows() const { return {dino.view(), clip.view(), quality.view()}; }
+};
+
+/// Rows of `pooled` for the segment nodes' masks.
+template <class P, class M>
+buffer<float, M> node_rows(const P& policy, const pooled_masks<M>& pooled,
+                           view<const std::uint32_t> mask) {
+  const std::size_t c = pooled.channels;
+  buffer<float, M> out(policy, mask.size() * c);
+  auto ov = out.view();
+  auto f = pooled.features.view();
+  for_each_index(policy, mask.size() * c,
+                 [=] DISC_HD(std::size_t i) { ov[i] = f[std::size_t{mask[i / c]} * c + i % c]; });
+  return out;
+}
+
+/// The per-mask voxel CSR of the front end's segments (segments are the kept masks, ascending),
+/// so view_quality sees each mask's voxels.
+template <class P, class M>
+buffer<std::uint32_t, M> mask_voxel_offsets(const P& policy, const frontend_result<M>& fe,
+                                            std::uint32_t masks) {
+  buffer<std::uint32_t, M> out(policy, std::size_t{masks} + 1);
+  auto ov = out.view();
+  auto kept = view<const std::uint32_t>(fe.filtered.kept.view());
+  auto seg_off = fe.voxels.offsets.view();
+  for_each_index(policy, std::size_t{masks} + 1, [=] DISC_HD(std::size_t m) {
+    ov[m] = seg_off[lower_index(kept, static_cast<std::uint32_t>(m))];
+  });
+  return out;
+}
+
+template <class P, class M, class T>
+frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
+                                     const frontend_result<M>& fe, const segment_nodes<M>& seg,
+                                     const view_quality_config& qc) {
+  static_assert(sizeof(vec3f) == 3 * sizeof(float), "vec3f is three packed floats");
+  const mask_set ms{f.masks.labels, f.masks.binary, f.masks.count,
+                    static_cast<std::uint32_t>(f.masks.height),
+                    static_cast<std::uint32_t>(f.masks.width)};
+  const auto dino = pool_masks(policy, f.dino, ms);
+  buffer<float, M> d(policy, f.clip.patch_count());
+  distinctiveness(policy, f.clip, d);
+  const auto cov = compute_coverage(policy, f.clip.layout(), ms);
+  const auto clip = pool_masks(policy, f.clip, cov, d.view());
+  const auto offsets = mask_voxel_offsets(policy, fe, f.masks.count);
+  const std::size_t v = fe.voxels.size();
+  const segment_geometry geo{
+      offsets.view(),
+      view<const float>(reinterpret_cast<const float*>(fe.voxels.view_dirs.data()), 3 * v),
+      view<const float>(reinterpret_cast<const float*>(fe.voxels.normals.data()), 3 * v)};
+  const auto q = view_quality(policy, f.clip, clip, geo, qc);
+  frame_feature_rows<M> out;
+  out.dino = node_rows(policy, dino, seg.mask.view());
+  out.clip = node_rows(policy, clip, seg.mask.view());
+  out.quality = buffer<float, M>(policy, seg.count);
+  auto qo = out.quality.view();
+  auto qv = q.view();
+  auto mv = seg.mask.view();
+  for_each_index(policy, seg.count, [=] DISC_HD(std::size_t j) { qo[j] = qv[mv[j]].quality; });
+  return out;
+}
+
+/// The frame's checks against itself and the map (the front end checks depth, masks and pose).
+template <class P, class T, class M>
+void validate_frame(const P& policy, const frame_input<T>& f, const instance_map<M>& map,
+                    const char* where) {
+  validate(f.camera, where);
+  validate(policy, f.dino, where);
+  validate(policy, f.clip, where, true);
+  auto grid_matches = [&](const patch_grid<T>& g, const char* name, std::uint32_t channels) {
+    require(g.image_rows == static_cast<std::uint32_t>(f.camera.height)
+                && g.image_cols == static_cast<std::uint32_t>(f.camera.width),
+            where,
+            std::string(name) + " grid covers " + std::to_string(g.image_cols) + " x "
+                + std::to_string(g.image_rows) + " pixels but the camera is "
+                + std::to_string(f.camera.width) + " x " + std::to_string(f.camera.height));
+    require(g.channels == channels, where,
+            std::string(name) + " grid has " + std::to_string(g.channels)
+                + " channels but the map holds " + std::to_string(channels));
+  };
+  grid_matches(f.dino, "the DINO", map.dino().channels());
+  grid_matches(f.clip, "the CLIP", map.clip().channels());
+}
+
+/// Segment nodes of the plan that joined an instance that existed before the frame.
+template <class P, class M>
+std::size_t count_associated(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
+                             std::size_t first_new) {
+  auto cn = plan.nodes.view();
+  auto sv = plan.survivor.view();
+  return transform_reduce(
+      policy, plan.nodes.size(),
+      [=] DISC_HD(std::size_t j) -> std::size_t {
+        return !nv.is_instance(cn[j]) && sv[j] < first_new ? 1u : 0u;
+      },
+      std::size_t{0}, plus{});
+}
+
+/// Drops alive instances with fewer voxels or observations than the minimums; returns how many.
+template <class P, class M>
+std::size_t drop_small(const P& policy, instance_map<M>& map, std::uint32_t min_voxels,
+                       std::uint32_t min_observations) {
+  auto rec = map.records_storage();
+  const std::size_t n = map.size();
+  auto small = [=] DISC_HD(std::size_t i) {
+    return rec[i].alive
+           && (rec[i].voxel_count < min_voxels || rec[i].observations < min_observations);
+  };
+  const std::size_t dropped = transform_reduce(
+      policy, n, [=] DISC_HD(std::size_t i) -> std::size_t { return small(i) ? 1u : 0u; },
+      std::size_t{0}, plus{});
+  const std::size_t voxels = transform_reduce(
+      policy, n,
+      [=] DISC_HD(std::size_t i) -> std::size_t { return small(i) ? rec[i].voxel_count : 0u; },
+      std::size_t{0}, plus{});
+  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+    if (!small(i)) return;
+    rec[i].alive = 0;
+    rec[i].parent = instance_record::none;
+  });
+  map.commit(n, map.heap_used(), map.alive_count() - dropped, map.voxel_count() - voxels);
+  return dropped;
+}
+
+}  // namespace disc::detail

@@ -1,0 +1,197 @@
+// disc::instance_map: the object layer of the scene graph. Per instance: its sorted voxel set,
+// box, DINO tracking descriptor and CLIP feature (feature banks), observation count and the
+// frames it was first and last seen; merged instances keep their id and point to their
+// survivor.
+//
+// Voxel sets live in one append-only heap: an instance that changes gets its new sorted set
+// written at the end of the heap and its old range becomes garbage, reclaimed by a compaction
+// when garbage exceeds the live voxels. A frame therefore rewrites only the instances it
+// touches (amortised O(touched voxels)), never the whole map.
+#pragma once
+
+#include <disc/core.hpp>
+#include <disc/core/detail/csr.hpp>
+#include <disc/features/feature_bank.hpp>
+#include <disc/features/fusion.hpp>
+#include <disc/spatial/aabb.hpp>
+#include <disc/voxel/voxel_key.hpp>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace disc {
+
+/// One instance of the map. Trivially copyable: kernels read and write records in place.
+struct instance_record {
+  static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  std::uint32_t voxel_begin = 0;           ///< first voxel in the heap
+  std::uint32_t voxel_count = 0;           ///< voxels, sorted ascending from voxel_begin
+  aabb<float> box = aabb<float>::empty();  ///< union of the voxels' cubes
+  std::uint32_t observations = 0;          ///< segments absorbed (merges add up)
+  std::uint32_t first_frame = 0;           ///< frame index of the first observation
+  std::uint32_t last_frame = 0;            ///< frame index of the latest observation
+  std::uint32_t parent = none;             ///< itself while alive; the survivor after a merge
+  std::uint32_t alive = 0;                 ///< 1 while the instance is in the map
+};
+
+/// The instances of a map in memory space M; ids are dense and never reused. Move-only.
+template <memory_space M>
+class instance_map {
+ public:
+  using memory_space = M;
+  static constexpr std::uint32_t none = instance_record::none;
+
+  instance_map() = default;
+  /// An empty map of `voxel_size` voxels whose DINO descriptors and CLIP features have the given
+  /// channel counts. Throws disc::error for a voxel size that is not positive and finite or zero
+  /// channels.
+  template <policy_for<M> P>
+  instance_map(const P& policy, float voxel_size, std::uint32_t dino_channels,
+               std::uint32_t clip_channels)
+      : records_(policy, 0),
+        heap_(policy, 0),
+        dino_(policy, dino_channels),
+        clip_(policy, clip_channels),
+        voxel_size_(voxel_size) {
+    require(std::isfinite(voxel_size) && voxel_size > 0, "disc::instance_map",
+            "voxel size must be positive and finite, got " + std::to_string(voxel_size));
+  }
+
+  /// Instances ever created (alive or merged): ids are [0, size()).
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  /// Instances currently in the map.
+  [[nodiscard]] std::size_t alive_count() const noexcept { return alive_; }
+  [[nodiscard]] float voxel_size() const noexcept { return voxel_size_; }
+  /// Voxels of all alive instances (a voxel shared by two instances counts twice).
+  [[nodiscard]] std::size_t voxel_count() const noexcept { return live_voxels_; }
+  /// Heap slots in use, live and garbage.
+  [[nodiscard]] std::size_t heap_used() const noexcept { return heap_used_; }
+
+  /// Records of every id; valid until the next mutating call.
+  [[nodiscard]] view<const instance_record> records() const noexcept {
+    return records_.view().first(size_);
+  }
+  /// The voxel heap; an instance's voxels are heap()[voxel_begin, voxel_begin + voxel_count).
+  [[nodiscard]] view<const voxel_key> heap() const noexcept {
+    return heap_.view().first(heap_used_);
+  }
+  /// DINO tracking descriptors, one row per id.
+  [[nodiscard]] const feature_bank<M>& dino() const noexcept { return dino_; }
+  /// CLIP features with their view quality, one row per id.
+  [[nodiscard]] const feature_bank<M>& clip() const noexcept { return clip_; }
+
+  /// The record of `id` (host copy). Throws disc::error for id >= size().
+  template <policy_for<M> P>
+  instance_record record(const P& policy, std::uint32_t id) const {
+    check_id(id, "disc::instance_map::record");
+    return to_host(policy, records_.view().subview(id, 1))[0];
+  }
+  /// The alive survivor that `id` was merged into (id itself while alive, none once dropped).
+  template <policy_for<M> P>
+  std::uint32_t resolve(const P& policy, std::uint32_t id) const {
+    check_id(id, "disc::instance_map::resolve");
+    for (std::size_t hops = 0; hops <= size_; ++hops) {
+      const instance_record r = record(policy, id);
+      if (r.alive) return id;
+      if (r.parent == none || r.parent == id) return none;
+      id = r.parent;
+    }
+    throw error("disc::instance_map::resolve", "internal: a cycle of merged instances");
+  }
+  /// The sorted voxels of `id` (host copy; empty once merged or dropped).
+  template <policy_for<M> P>
+  std::vector<voxel_key> voxels_of(const P& policy, std::uint32_t id) const {
+    const instance_record r = record(policy, id);
+    if (!r.alive || r.voxel_count == 0) return {};
+    return to_host(policy, heap_.view().subview(r.voxel_begin, r.voxel_count));
+  }
+  /// Ids of the alive instances, ascending (in the policy's memory).
+  template <policy_for<M> P>
+  buffer<std::uint32_t, M> alive_ids(const P& policy) const {
+    buffer<std::uint32_t, M> ids(policy, size_);
+    auto rec = records();
+    const std::size_t n =
+        select_indices(policy, size_, ids, [=] DISC_HD(std::uint32_t i) { return rec[i].alive; });
+    ids.resize(policy, n);
+    return ids;
+  }
+
+  // The mutating interface below is what disc::mapper composes; a custom mapper may use it too.
+
+  /// Makes room for `instances` more ids and `voxels` more heap slots, compacting the heap first
+  /// when its garbage exceeds the live voxels. Throws disc::error on allocation failure or when
+  /// the heap would pass 2^32 - 1 slots (map unchanged).
+  template <policy_for<M> P>
+  void reserve_more(const P& policy, std::size_t instances, std::size_t voxels) {
+    constexpr const char* where = "disc::instance_map";
+    require(size_ + instances < none, where, "at most 2^32 - 2 instances");
+    if (heap_used_ + voxels > heap_.size() && heap_used_ - live_voxels_ > live_voxels_)
+      compact(policy);
+    require(heap_used_ + voxels < none, where, "the voxel heap would pass 2^32 - 1 voxels");
+    grow(policy, records_, size_ + instances);
+    grow(policy, heap_, heap_used_ + voxels);
+  }
+  /// Writable records (capacity: size() + what reserve_more added) and heap.
+  view<instance_record> records_storage() noexcept { return records_.view(); }
+  view<voxel_key> heap_storage() noexcept { return heap_.view(); }
+  feature_bank<M>& dino_storage() noexcept { return dino_; }
+  feature_bank<M>& clip_storage() noexcept { return clip_; }
+  /// Commits counters after a kernel wrote records [0, new_size) and heap [0, new_heap_used).
+  void commit(std::size_t new_size, std::size_t new_heap_used, std::size_t alive,
+              std::size_t live_voxels) noexcept {
+    size_ = new_size;
+    heap_used_ = new_heap_used;
+    alive_ = alive;
+    live_voxels_ = live_voxels;
+  }
+
+  /// Rewrites the heap with the alive instances' voxels only, in id order.
+  template <policy_for<M> P>
+  void compact(const P& policy) {
+    buffer<std::uint32_t, M> starts(policy, size_ + 1);
+    auto rec = records_.view();
+    const std::size_t live = detail::range_offsets(
+        policy, size_,
+        [=] DISC_HD(std::size_t i) { return rec[i].alive ? rec[i].voxel_count : 0u; },
+        starts.view());
+    buffer<voxel_key, M> fresh(policy, live + (heap_.size() - heap_used_));
+    auto fv = fresh.view();
+    auto hv = heap_.view();
+    auto st = starts.view();
+    detail::for_each_range_element(policy, st, live,
+                                   [=] DISC_HD(std::uint32_t i, std::uint32_t k, std::size_t t) {
+                                     fv[t] = hv[rec[i].voxel_begin + k];
+                                   });
+    for_each_index(policy, size_, [=] DISC_HD(std::size_t i) {
+      if (rec[i].alive) rec[i].voxel_begin = st[i];
+    });
+    heap_ = std::move(fresh);
+    heap_used_ = live;
+    live_voxels_ = live;
+  }
+
+ private:
+  void check_id(std::uint32_t id, const char* where) const {
+    require(id < size_, where,
+            "instance " + std::to_string(id) + " does not exist (" + std::to_string(size_)
+                + " instances)");
+  }
+  template <class P, class T>
+  static void grow(const P& policy, buffer<T, M>& b, std::size_t n) {
+    if (n <= b.size()) return;
+    std::size_t cap = b.size() < 16 ? 16 : b.size();
+    while (cap < n)
+      cap *= 2;
+    b.resize(policy, cap);
+  }
+
+  buffer<instance_record, M> records_;
+  buffer<voxel_key, M> heap_;
+  feature_bank<M> dino_, clip_;
+  float voxel_size_ = 0;
+  std::size_t size_ = 0, alive_ = 0, heap_used_ = 0, live_voxels_ = 0;
+};
+
+}  // namespace disc

@@ -1,0 +1,163 @@
+// disc::mapper: the DISC per-frame integration (paper, "Data Association and Scene
+// Integration"). A frame goes through the front end, the segment features, the broad phase
+// over instance boxes, the exact voxel overlap of segments and active instances, one union-find
+// over every passing pair, and the updates of the instance map; all of it stays in the policy's
+// memory, with only small counters read back.
+#pragma once
+
+#include <disc/features/distinctiveness.hpp>
+#include <disc/features/fusion.hpp>
+#include <disc/features/mask_pooling.hpp>
+#include <disc/features/view_quality.hpp>
+#include <disc/map/detail/apply.hpp>
+#include <disc/map/detail/box_index.hpp>
+#include <disc/map/detail/frame_features.hpp>
+#include <disc/map/frontend.hpp>
+#include <disc/map/instance_map.hpp>
+#include <disc/map/mapper_config.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+namespace disc {
+
+/// disc::mapper over policy P; DINO descriptors fuse by DinoRule, CLIP features by ClipRule
+/// (DISC: the best view quality wins). Move-only.
+template <execution_policy P, fusion_rule DinoRule = count_weighted_mean,
+          fusion_rule ClipRule = keep_best_quality>
+class mapper {
+ public:
+  using memory_space = memory_space_t<P>;
+
+  /// An empty map. Throws disc::error for an invalid configuration (naming the setting) or zero
+  /// channels.
+  mapper(P policy, mapper_config config, std::uint32_t dino_channels, std::uint32_t clip_channels)
+      : policy_(policy),
+        config_(config),
+        map_(policy, config.frontend.voxel_size, dino_channels, clip_channels),
+        index_(policy) {
+    validate(config_);
+  }
+
+  /// Integrates one frame (see frame_input) and returns what happened. Throws disc::error for
+  /// inputs that disagree with each other or the map (sizes, channels, NaN, poses), before the
+  /// map changes.
+  template <feature_scalar T>
+  frame_stats integrate(const frame_input<T>& frame) {
+    constexpr const char* where = "disc::mapper::integrate";
+    detail::validate_frame(policy_, frame, map_, where);
+    frame_stats st;
+    stage_clock clock(policy_, config_.time_stages);
+    const auto fe = run_frontend(policy_, frame.camera, frame.depth, frame.camera_to_world,
+                                 frame.masks, config_.frontend);
+    st.masks = frame.masks.count;
+    st.segments_kept = fe.filtered.kept_count;
+    st.time.frontend_ms = clock.lap();
+    const auto seg = detail::select_segments(policy_, fe, config_.min_segment_voxels);
+    st.segments_used = seg.count;
+    const auto feats = detail::frame_features(policy_, frame, fe, seg, config_.quality);
+    st.time.features_ms = clock.lap();
+    const auto active =
+        index_.candidates(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);
+    st.active = active.size();
+    st.time.broad_phase_ms = clock.lap();
+    const detail::node_voxels nv{active.view(),    map_.records(),         map_.heap(),
+                                 seg.begin.view(), seg.voxel_count.view(), fe.voxels.keys.view()};
+    const auto ov = detail::overlap_pairs(policy_, nv);
+    st.overlapping_pairs = ov.size;
+    const detail::node_descriptors nd{active.view(), map_.dino().features(), feats.dino.view(),
+                                      map_.dino().channels()};
+    const auto root = detail::unite_nodes(policy_, nv, nd, config_.rule(), ov, st.unions);
+    st.time.overlap_ms = clock.lap();
+    const auto plan =
+        detail::plan_frame(policy_, nv, root.view(), static_cast<std::uint32_t>(map_.size()));
+    st.new_instances = plan.new_instances;
+    apply(plan, nv, feats, st);
+    st.time.update_ms = clock.lap();
+    st.instances = map_.alive_count();
+    st.voxels = map_.voxel_count();
+    ++frames_;
+    return st;
+  }
+
+  /// The paper's final post-processing: merges instances whose voxel overlap passes
+  /// config.final_overlap in both directions (and the DINO gate), then drops instances with fewer
+  /// than config.min_voxels voxels or config.min_observations observations. Integration may
+  /// continue afterwards.
+  finalize_stats finalize() {
+    finalize_stats st;
+    const auto active = map_.alive_ids(policy_);
+    const detail::node_voxels nv{active.view(), map_.records(), map_.heap(), {}, {}, {}};
+    const auto ov = detail::overlap_pairs(policy_, nv);
+    const detail::node_descriptors nd{
+        active.view(), map_.dino().features(), {}, map_.dino().channels()};
+    detail::association_rule rule = config_.rule();
+    rule.merge_overlap = config_.final_overlap;
+    rule.merge_dino = config_.final_dino;
+    rule.both_directions = true;
+    std::size_t unions = 0;
+    const auto root = detail::unite_nodes(policy_, nv, nd, rule, ov, unions);
+    const auto plan =
+        detail::plan_frame(policy_, nv, root.view(), static_cast<std::uint32_t>(map_.size()));
+    frame_stats fs;
+    apply(plan, nv, detail::frame_feature_rows<memory_space>{}, fs);
+    st.merged = fs.merged;
+    st.dropped = detail::drop_small(policy_, map_, config_.min_voxels, config_.min_observations);
+    index_.rebuild(policy_, map_);
+    st.instances = map_.alive_count();
+    return st;
+  }
+
+  [[nodiscard]] const instance_map<memory_space>& map() const noexcept { return map_; }
+  [[nodiscard]] const mapper_config& config() const noexcept { return config_; }
+  [[nodiscard]] const P& policy() const noexcept { return policy_; }
+  /// Frames integrated so far (the index the next frame gets).
+  [[nodiscard]] std::uint32_t frames() const noexcept { return frames_; }
+
+  /// Replaces the map (e.g. one loaded from a file); the broad phase is rebuilt.
+  void reset(instance_map<memory_space> map, std::uint32_t frames) {
+    map_ = std::move(map);
+    frames_ = frames;
+    index_ = detail::box_index<memory_space>(policy_);
+    index_.rebuild(policy_, map_);
+  }
+
+ private:
+  /// Wall-clock time per stage; synchronises only when timing is on.
+  struct stage_clock {
+    const P& policy;
+    bool on;
+    std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+    stage_clock(const P& p, bool enabled) : policy(p), on(enabled) {}
+    double lap() {
+      if (!on) return 0;
+      policy.synchronize();
+      const auto now = std::chrono::steady_clock::now();
+      const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+      t = now;
+      return ms;
+    }
+  };
+
+  void apply(const detail::frame_plan<memory_space>& plan, const detail::node_voxels& nv,
+             const detail::frame_feature_rows<memory_space>& feats, frame_stats& st) {
+    if (plan.nodes.size() == 0) return;
+    const auto cv = detail::gather_component_voxels(policy_, nv, plan, map_.voxel_size());
+    map_.dino_storage().reserve(policy_, map_.size() + plan.new_instances);
+    map_.clip_storage().reserve(policy_, map_.size() + plan.new_instances);
+    st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);
+    detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
+    st.associated = detail::count_associated(policy_, nv, plan, map_.size() - plan.new_instances);
+    index_.mark(policy_, cv.survivors.view());
+    index_.maybe_rebuild(policy_, map_);
+  }
+
+  P policy_;
+  mapper_config config_;
+  instance_map<memory_space> map_;
+  detail::box_index<memory_space> index_;
+  std::uint32_t frames_ = 0;
+};
+
+}  // namespace disc

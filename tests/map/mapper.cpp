@@ -61,3 +61,195 @@ TEMPLATE_TEST_CASE("one object seen from many poses stays one instance", "[map]"
   REQUIRE(rec.last_frame == 7);
   REQUIRE(m.map().alive_count() == 1);
 }
+
+TEMPLATE_TEST_CASE("an object split into two masks, then seen whole, merges", "[map]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  const std::vector<box_object> boxes{{{-0.4f, -0.2f, 0.0f}, {0.4f, 0.2f, 0.4f}, 1}};
+  const feature_model dino(3, 1), clip(4, 1);
+  disc::mapper<TestType> m(policy, small_config(), channels, channels);
+  const auto poses = orbit({0, 0, 0.2f}, 1.5f, 3, 0.6f);
+  // Frame 0: the left and right halves of the image are two masks.
+  auto split = make_frame(
+      policy, boxes, poses[0], dino, clip, 2, [](int, int u, int) { return u < W / 2 ? 1 : 2; }, 7);
+  auto st = m.integrate(split.input());
+  REQUIRE(st.segments_used == 2);
+  REQUIRE(st.new_instances + st.associated <= 2);
+  const std::size_t after_split = st.instances;
+  // Frame 1: one mask covers both halves: the halves' instances join through it.
+  auto whole = make_frame(
+      policy, boxes, poses[1], dino, clip, 1, [](int, int, int) { return 1; }, 8);
+  st = m.integrate(whole.input());
+  REQUIRE(st.instances == 1);
+  REQUIRE(st.merged == after_split - 1);
+  // Every id ever given resolves to the survivor.
+  std::set<std::uint32_t> survivors;
+  for (std::uint32_t id = 0; id < m.map().size(); ++id)
+    survivors.insert(m.map().resolve(policy, id));
+  REQUIRE(survivors.size() == 1);
+  REQUIRE(m.map().record(policy, *survivors.begin()).observations == 3);
+}
+
+TEMPLATE_TEST_CASE("touching objects with dissimilar DINO features never merge", "[map]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  // A box on a table top: they touch along a face and share boundary voxels.
+  const std::vector<box_object> boxes{{{-0.5f, -0.3f, 0.0f}, {0.5f, 0.3f, 0.3f}, 1},
+                                      {{-0.1f, -0.1f, 0.3f}, {0.1f, 0.1f, 0.5f}, 2}};
+  const feature_model dino(5, 2), clip(6, 2);
+  auto cfg = small_config();
+  cfg.merge_overlap = 0.0f;  // only the DINO gate can keep them apart
+  cfg.assoc_overlap = 0.0f;
+  disc::mapper<TestType> m(policy, cfg, channels, channels);
+  int k = 0;
+  for (const auto& pose : orbit({0, 0, 0.3f}, 1.6f, 6, 0.9f)) {
+    const auto f = make_frame(
+        policy, boxes, pose, dino, clip, 2, [](int id, int, int) { return id; }, 20 + k++);
+    const auto st = m.integrate(f.input());
+    REQUIRE(st.instances == 2);
+  }
+  REQUIRE(m.map().alive_count() == 2);
+  REQUIRE(m.finalize().instances == 2);
+}
+
+TEMPLATE_TEST_CASE("a low-quality view never replaces a better CLIP feature", "[map]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  const std::vector<box_object> boxes{{{-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.6f}, 1}};
+  const feature_model dino(7, 1), clip(8, 1);
+  disc::mapper<TestType> m(policy, small_config(), channels, channels);
+  // Near (large in the image, high S_size) first, then far views (small, lower quality).
+  std::vector<float> qualities;
+  std::vector<float> best_feature;
+  int k = 0;
+  for (float r : {1.2f, 2.5f, 3.5f, 1.0f, 4.0f}) {
+    const auto pose = look_at({r, 0.2f, 0.8f}, {0, 0, 0.3f});
+    const auto f = make_frame(
+        policy, boxes, pose, dino, clip, 1, [](int, int, int) { return 1; }, 40 + k++);
+    m.integrate(f.input());
+    const auto q = disc::to_host(policy, m.map().clip().quality())[0];
+    qualities.push_back(q);
+    REQUIRE(q > 0.0f);
+  }
+  // The stored quality is the running maximum and only rises.
+  for (std::size_t i = 1; i < qualities.size(); ++i)
+    REQUIRE(qualities[i] >= qualities[i - 1]);
+  REQUIRE(qualities[2] == qualities[1]);  // farther views did not replace
+  REQUIRE(qualities[3] > qualities[2]);   // the closest view did
+  REQUIRE(qualities[4] == qualities[3]);
+}
+
+TEMPLATE_TEST_CASE("chains of merges give the same map in any segment order", "[map]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  // Three boxes in a row; frame 0 sees each as 3 vertical strips (9 masks); frame 1 sees each
+  // whole. Mask numbering is permuted between runs.
+  const std::vector<box_object> boxes{{{-0.9f, -0.2f, 0.0f}, {-0.35f, 0.2f, 0.4f}, 1},
+                                      {{-0.3f, -0.2f, 0.0f}, {0.3f, 0.2f, 0.4f}, 2},
+                                      {{0.35f, -0.2f, 0.0f}, {0.9f, 0.2f, 0.4f}, 3}};
+  const feature_model dino(9, 3), clip(10, 3);
+  std::set<std::vector<std::uint64_t>> reference;
+  std::mt19937 rng(3);
+  for (int run = 0; run < 4; ++run) {
+    std::vector<int> perm(9);
+    for (int i = 0; i < 9; ++i)
+      perm[static_cast<std::size_t>(i)] = i + 1;
+    if (run > 0) std::shuffle(perm.begin(), perm.end(), rng);
+    disc::mapper<TestType> m(policy, small_config(), channels, channels);
+    const auto pose = look_at({0.2f, -1.8f, 0.9f}, {0, 0, 0.2f});
+    // Strips are thirds of each box's column range in the image.
+    const auto r = render(boxes, pose);
+    std::vector<int> umin(4, W), umax(4, -1);
+    for (std::size_t i = 0; i < r.object.size(); ++i) {
+      const int id = r.object[i], u = static_cast<int>(i % W);
+      umin[static_cast<std::size_t>(id)] = std::min(umin[static_cast<std::size_t>(id)], u);
+      umax[static_cast<std::size_t>(id)] = std::max(umax[static_cast<std::size_t>(id)], u);
+    }
+    auto strips = make_frame(
+        policy, boxes, pose, dino, clip, 9,
+        [&](int id, int u, int) {
+          const auto k = static_cast<std::size_t>(id);
+          const int strip = (u - umin[k]) * 3 / (umax[k] - umin[k] + 1);
+          return perm[static_cast<std::size_t>((id - 1) * 3 + strip)];
+        },
+        11);
+    const auto s0 = m.integrate(strips.input());
+    REQUIRE(s0.segments_used == 9);
+    auto whole = make_frame(
+        policy, boxes, pose, dino, clip, 3, [&](int id, int, int) { return (id + run) % 3 + 1; },
+        12);
+    const auto s1 = m.integrate(whole.input());
+    REQUIRE(s1.associated == 3);
+    REQUIRE(s1.merged == 6);
+    const auto sets = voxel_sets(policy, m);
+
+    if (run == 0) {
+      reference = sets;
+      REQUIRE(m.map().alive_count() == 3);
+    } else {
+      REQUIRE(sets == reference);
+    }
+  }
+}
+
+TEMPLATE_TEST_CASE("finalize drops small and rarely seen instances", "[map]", DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  const std::vector<box_object> big{{{-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.4f}, 1}},
+      both{{{-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.4f}, 1},
+           {{0.6f, -0.05f, 0.0f}, {0.7f, 0.05f, 0.1f}, 2}};
+  const feature_model dino(11, 2), clip(12, 2);
+  auto cfg = small_config();
+  cfg.min_observations = 2;
+  cfg.min_voxels = 1;
+  disc::mapper<TestType> m(policy, cfg, channels, channels);
+  const auto poses = orbit({0.2f, 0, 0.2f}, 1.8f, 3, 0.6f);
+  auto f0 = make_frame(
+      policy, both, poses[0], dino, clip, 2, [](int id, int, int) { return id; }, 1);
+  m.integrate(f0.input());
+  REQUIRE(m.map().alive_count() == 2);
+  for (int k = 1; k < 3; ++k) {
+    auto f = make_frame(
+        policy, big, poses[static_cast<std::size_t>(k)], dino, clip, 1,
+        [](int, int, int) { return 1; }, 1 + static_cast<std::uint64_t>(k));
+    m.integrate(f.input());
+  }
+  const auto st = m.finalize();
+  REQUIRE(st.dropped == 1);  // the small box, seen once
+  REQUIRE(st.instances == 1);
+  REQUIRE(m.map().resolve(policy, 1) == disc::instance_map<disc::memory_space_t<TestType>>::none);
+  // Integration continues after finalize.
+  auto f3 = make_frame(
+      policy, big, poses[0], dino, clip, 1, [](int, int, int) { return 1; }, 9);
+  REQUIRE(m.integrate(f3.input()).instances == 1);
+}
+
+TEMPLATE_TEST_CASE("integrate rejects frames that disagree with the map", "[map]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  const std::vector<box_object> boxes{{{-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.4f}, 1}};
+  const feature_model dino(13, 1), clip(14, 1);
+  disc::mapper<TestType> m(policy, small_config(), channels, channels);
+  const auto pose = look_at({1.5f, 0, 0.6f}, {0, 0, 0.2f});
+  auto f = make_frame(
+      policy, boxes, pose, dino, clip, 1, [](int, int, int) { return 1; }, 1);
+  m.integrate(f.input());
+  const auto before = voxel_sets(policy, m);
+  auto in = f.input();
+  in.dino.channels = channels - 1;
+  disc_test::require_disc_error([&] { m.integrate(in); }, "the DINO grid has 15 channels");
+  in = f.input();
+  in.clip.image_cols = W / 2;
+  disc_test::require_disc_error([&] { m.integrate(in); }, "the CLIP grid covers");
+  in = f.input();
+  in.clip.global_embedding = {};
+  disc_test::require_disc_error([&] { m.integrate(in); }, "global");
+  in = f.input();
+  in.camera_to_world(0, 3) = std::numeric_limits<float>::quiet_NaN();
+  disc_test::require_disc_error([&] { m.integrate(in); }, "disc::run_frontend");
+  REQUIRE(voxel_sets(policy, m) == before);
+  REQUIRE(m.frames() == 1);
+  disc::mapper_config bad = small_config();
+  bad.assoc_overlap = 1.5f;
+  disc_test::require_disc_error([&] { disc::mapper<TestType>(policy, bad, channels, channels); },
+                                "assoc_overlap must lie in [0, 1]");
+}

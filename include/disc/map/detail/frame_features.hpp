@@ -143,8 +143,6 @@ template <class P, class T, class M>
 void validate_frame(const P& policy, const frame_input<T>& f, const instance_map<M>& map,
                     const char* where) {
   validate(f.camera, where);
-  validate(policy, f.dino, where);
-  validate(policy, f.clip, where, true);
   auto grid_matches = [&](const patch_grid<T>& g, const char* name, std::uint32_t channels) {
     require(g.image_rows == static_cast<std::uint32_t>(f.camera.height)
                 && g.image_cols == static_cast<std::uint32_t>(f.camera.width),
@@ -158,6 +156,8 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
   };
   grid_matches(f.dino, "the DINO", map.dino().channels());
   grid_matches(f.clip, "the CLIP", map.clip().channels());
+  validate(policy, f.dino, where);
+  validate(policy, f.clip, where, true);
 }
 
 /// Segment nodes of the plan that joined an instance that existed before the frame.

@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/numeric.hpp>
 #include <disc/features/detail/bank_ops.hpp>
 #include <disc/features/detail/fold.hpp>
 #include <disc/features/fusion.hpp>
@@ -89,6 +90,28 @@ class feature_bank {
     fill(policy, count_.view().subview(first, n), std::uint32_t{1});
     size_ += n;
     return first;
+  }
+
+  /// Overwrites every instance's accumulated weight and count (restoring a saved bank after
+  /// append set them to {quality, 1}). Throws `disc::error` ("disc::feature_bank::assign_states:
+  /// ...") when the sizes differ from size() or a weight is negative or not finite (bank
+  /// unchanged). Blocks.
+  template <policy_for<M> P, viewable Weights, viewable Counts>
+  void assign_states(const P& policy, Weights&& weights_arg, Counts&& counts_arg) {
+    constexpr const char* where = "disc::feature_bank::assign_states";
+    auto w = view<const float>(as_view(weights_arg));
+    auto c = view<const std::uint32_t>(as_view(counts_arg));
+    detail::require_equal_sizes(w.size(), size_, where, "weights", "size()");
+    detail::require_equal_sizes(c.size(), size_, where, "counts", "size()");
+    detail::require_accessible(policy, w, where, "weights");
+    detail::require_accessible(policy, c, where, "counts");
+    const std::size_t bad = transform_reduce(
+        policy, size_,
+        [=] DISC_HD(std::size_t i) -> std::size_t { return w[i] >= 0.0f && w[i] <= std::numeric_limits<float>::max() ? 0u : 1u; },
+        std::size_t{0}, plus{});
+    require(bad == 0, where, std::to_string(bad) + " weights are negative or not finite");
+    copy(policy, w, weight_.view().first(size_));
+    copy(policy, c, count_.view().first(size_));
   }
 
   /// Fuses observation i (row i of `observations`, M x C, float or T, with quality

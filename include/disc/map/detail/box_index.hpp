@@ -45,11 +45,9 @@ class box_index {
     // Keep the hits whose current box (not the one the tree was built with) meets the query.
     const std::size_t n = hits.size();
     buffer<std::uint32_t, M> keep(policy, n);
-    const std::size_t nq = queries.size();
     const std::size_t kept =
         copy_if(policy, hits, keep, [=] DISC_HD(std::uint32_t id) { return rec[id].alive != 0; });
     keep.resize(policy, kept);
-    (void)nq;
     sort(policy, keep);
     const std::size_t u = unique(policy, keep);
     keep.resize(policy, u);
@@ -91,24 +89,23 @@ class box_index {
   [[nodiscard]] std::size_t dirty_size() const noexcept { return dirty_count_; }
   static constexpr std::size_t rebuild_floor = 256;
 
- private:
+  /// The ids whose current box, grown by margin, meets a query box (public for nvcc's lambdas).
   template <class P>
   static buffer<std::uint32_t, M> filter_exact(const P& policy, view<const instance_record> rec,
                                                view<const aabb<float>> queries, float margin,
                                                buffer<std::uint32_t, M> ids) {
     buffer<std::uint32_t, M> out(policy, ids.size());
-    auto iv = ids.view();
     const std::size_t n = copy_if(policy, ids, out, [=] DISC_HD(std::uint32_t id) {
       const aabb<float> b = inflate(rec[id].box, margin);
       for (std::size_t q = 0; q < queries.size(); ++q)
         if (intersects(b, queries[q])) return true;
       return false;
     });
-    (void)iv;
     out.resize(policy, n);
     return out;
   }
 
+ private:
   lbvh<float, M> tree_;
   buffer<std::uint32_t, M> tree_ids_;
   buffer<std::uint32_t, M> dirty_;

@@ -1,0 +1,105 @@
+// disc::voxel_index: the global voxel -> instances index of a map on the voxel hash, so "which
+// instances own this voxel" is one lookup. Built from a map snapshot for queries and exports
+// (O(map voxels)); integration never needs it, so a frame never pays for it.
+#pragma once
+
+#include <disc/core.hpp>
+#include <disc/core/detail/csr.hpp>
+#include <disc/hash/hash_map.hpp>
+#include <disc/map/instance_map.hpp>
+
+#include <cstdint>
+
+namespace disc {
+
+namespace detail {
+
+/// The sorted unique voxels of the map's alive instances and their owners (CSR by voxel).
+template <class P, class M>
+void build_voxel_index(const P& policy, const instance_map<M>& map, buffer<voxel_key, M>& voxels,
+                       buffer<std::uint32_t, M>& start, buffer<std::uint32_t, M>& owners) {
+  const auto ids = map.alive_ids(policy);
+  auto rec = map.records();
+  auto heap = map.heap();
+  auto iv = ids.view();
+  buffer<std::uint32_t, M> offsets(policy, ids.size() + 1);
+  const std::size_t total = detail::range_offsets(
+      policy, ids.size(), [=] DISC_HD(std::size_t i) { return rec[iv[i]].voxel_count; },
+      offsets.view());
+  buffer<std::uint64_t, M> keys(policy, total);
+  owners = buffer<std::uint32_t, M>(policy, total);
+  auto kv = keys.view();
+  auto ov = owners.view();
+  detail::for_each_range_element(policy, offsets.view(), total,
+                                 [=] DISC_HD(std::uint32_t i, std::uint32_t k, std::size_t t) {
+                                   kv[t] = heap[rec[iv[i]].voxel_begin + k].bits;
+                                   ov[t] = iv[i];
+                                 });
+  sort_by_key(policy, keys, owners);  // stable: owners ascending within a voxel
+  buffer<std::uint32_t, M> heads(policy, total + 1);
+  const std::size_t u = select_indices(
+      policy, total, heads, [=] DISC_HD(std::uint32_t j) { return j == 0 || kv[j] != kv[j - 1]; });
+  heads.resize(policy, u + 1);
+  fill(policy, heads.view().subview(u, 1), static_cast<std::uint32_t>(total));
+  start = std::move(heads);
+  voxels = buffer<voxel_key, M>(policy, u);
+  auto vv = voxels.view();
+  auto sv = start.view();
+  for_each_index(policy, u, [=] DISC_HD(std::size_t r) { vv[r] = voxel_key{kv[sv[r]]}; });
+}
+
+}  // namespace detail
+
+/// Every occupied voxel of a map's alive instances with the instances that own it (ascending).
+template <memory_space M>
+class voxel_index {
+ public:
+  static constexpr std::uint32_t none = instance_record::none;
+  using map_type = hash_map<voxel_key, std::uint32_t, M>;
+
+  /// The index of `map` as it is now.
+  template <policy_for<M> P>
+  voxel_index(const P& policy, const instance_map<M>& map)
+      : voxel_size_(map.voxel_size()), voxels_(policy, 0), table_(policy, 0) {
+    detail::build_voxel_index(policy, map, voxels_, start_, owners_);
+    buffer<std::uint32_t, M> runs(policy, voxels_.size());
+    sequence(policy, runs, 0u);
+    table_ = map_type(policy, voxels_.size());
+    table_.insert(policy, voxels_, runs);
+  }
+
+  /// Distinct occupied voxels.
+  [[nodiscard]] std::size_t size() const noexcept { return voxels_.size(); }
+  [[nodiscard]] float voxel_size() const noexcept { return voxel_size_; }
+  /// The voxels, ascending by key.
+  [[nodiscard]] view<const voxel_key> voxels() const noexcept { return voxels_.view(); }
+  /// Voxel r's owners are owners()[starts()[r], starts()[r + 1]).
+  [[nodiscard]] view<const std::uint32_t> starts() const noexcept { return start_.view(); }
+  [[nodiscard]] view<const std::uint32_t> owners() const noexcept { return owners_.view(); }
+
+  /// Trivially copyable lookup for kernels: the run of a voxel, or none.
+  struct ref_type {
+    typename map_type::ref_type table;
+    view<const std::uint32_t> start;
+    view<const std::uint32_t> owners;
+    /// Owners of `key` as [begin, end) into owners (begin == end when unoccupied).
+    DISC_HD void owners_of(voxel_key key, std::uint32_t& begin, std::uint32_t& end) const {
+      const std::uint32_t r = table.find_unsynchronized(key);
+      begin = end = 0;
+      if (r == table.sentinels().empty_value) return;
+      begin = start[r];
+      end = start[r + 1];
+    }
+  };
+  [[nodiscard]] ref_type ref() const noexcept {
+    return {table_.ref(), start_.view(), owners_.view()};
+  }
+
+ private:
+  float voxel_size_ = 0;
+  buffer<voxel_key, M> voxels_;
+  buffer<std::uint32_t, M> start_, owners_;
+  map_type table_;
+};
+
+}  // namespace disc

@@ -4,8 +4,11 @@
 
 #include <disc/cluster.hpp>
 #include <disc/core.hpp>
+#include <disc/eval.hpp>
 #include <disc/features.hpp>
 #include <disc/geometry.hpp>
 #include <disc/hash.hpp>
+#include <disc/map.hpp>
+#include <disc/sim.hpp>
 #include <disc/spatial.hpp>
 #include <disc/voxel.hpp>

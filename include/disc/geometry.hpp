@@ -7,3 +7,4 @@
 #include <disc/geometry/frame.hpp>
 #include <disc/geometry/mask_filter.hpp>
 #include <disc/geometry/normals.hpp>
+#include <disc/geometry/segment_voxels.hpp>

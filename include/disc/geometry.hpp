@@ -4,6 +4,7 @@
 
 #include <disc/geometry/backproject.hpp>
 #include <disc/geometry/camera.hpp>
+#include <disc/geometry/depth_segments.hpp>
 #include <disc/geometry/frame.hpp>
 #include <disc/geometry/mask_filter.hpp>
 #include <disc/geometry/normals.hpp>

@@ -1,0 +1,100 @@
+// A geometric segmenter for frames without a model: connected regions of pixels whose
+// neighbours lie on the same smooth surface (no depth jump, similar normals), as an instance
+// label image. It lets real sequences be mapped for their geometry alone (disc_replay's
+// fallback, the mapper's real-data tests).
+#pragma once
+
+#include <disc/cluster/detail/union_find.hpp>
+#include <disc/geometry/normals.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+namespace disc {
+
+namespace detail {
+DISC_HD inline bool has_normal(view<const vec3f> n, std::size_t p) {
+  return squared_norm(n[p]) > 0.0f;
+}
+}  // namespace detail
+
+/// Thresholds of depth_segments.
+struct depth_segment_config {
+  float max_depth_jump = 0.03f;    ///< neighbours connect when |z - z'| <= this fraction of z
+  float max_normal_angle = 0.35f;  ///< ... and their normals differ by at most this (radians)
+  std::uint32_t min_pixels = 400;  ///< smaller regions stay unlabelled
+};
+
+/// The label image of depth_segments: labels[p] in [0, count], 0 = none.
+template <memory_space M>
+struct depth_segmentation {
+  buffer<std::int32_t, M> labels;
+  std::uint32_t count = 0;
+};
+
+/// Segments the valid-depth pixels with a normal into connected smooth regions (4-neighbours,
+/// one lock-free union-find over the image); regions of at least min_pixels get labels 1, 2, ...
+/// in order of their first pixel (row-major), so the result is the same on both backends.
+/// Throws disc::error for an invalid camera, a depth image of another size or bad thresholds.
+template <execution_policy P>
+depth_segmentation<memory_space_t<P>> depth_segments(const P& policy, const pinhole_camera& camera,
+                                                     const depth_view& depth,
+                                                     const depth_segment_config& config = {}) {
+  using M = memory_space_t<P>;
+  constexpr const char* where = "disc::depth_segments";
+  require(config.max_depth_jump >= 0 && std::isfinite(config.max_depth_jump), where,
+          "max_depth_jump must be >= 0 and finite");
+  require(config.max_normal_angle >= 0 && config.max_normal_angle <= 3.1416f, where,
+          "max_normal_angle must lie in [0, pi]");
+  const auto normals = compute_normals(policy, camera, depth);
+  const std::size_t n = camera.pixel_count(), w = static_cast<std::size_t>(camera.width);
+  buffer<std::uint32_t, M> parent(policy, n);
+  sequence(policy, parent, 0u);
+  auto pv = parent.view();
+  auto nv = view<const vec3f>(normals.view());
+  const float jump = config.max_depth_jump, min_cos = std::cos(config.max_normal_angle);
+  for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
+    if (!detail::has_normal(nv, p)) return;
+    const float z = depth.at(p);
+    const std::size_t right = p + 1, down = p + w;
+    if ((p % w) + 1 < w && detail::has_normal(nv, right)
+        && std::abs(depth.at(right) - z) <= jump * z && dot(nv[p], nv[right]) >= min_cos)
+      detail::uf_unite(pv, static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(right));
+    if (down < n && detail::has_normal(nv, down) && std::abs(depth.at(down) - z) <= jump * z
+        && dot(nv[p], nv[down]) >= min_cos)
+      detail::uf_unite(pv, static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(down));
+  });
+  buffer<std::uint32_t, M> size(policy, n);
+  fill(policy, size, 0u);
+  auto sv = size.view();
+  for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
+    pv[p] = detail::uf_find(pv, static_cast<std::uint32_t>(p));
+    if (detail::has_normal(nv, p)) atomic_fetch_add(sv[pv[p]], 1u);
+  });
+  buffer<std::uint32_t, M> roots(policy, n);
+  const std::uint32_t min_px = config.min_pixels > 0 ? config.min_pixels : 1u;
+  const std::size_t k = select_indices(
+      policy, n, roots, [=] DISC_HD(std::uint32_t p) { return pv[p] == p && sv[p] >= min_px; });
+  roots.resize(policy, k);
+  depth_segmentation<M> out{buffer<std::int32_t, M>(policy, n), static_cast<std::uint32_t>(k)};
+  auto lv = out.labels.view();
+  auto rv = view<const std::uint32_t>(roots.view());
+  for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
+    const std::uint32_t r = pv[p];
+    std::size_t lo = 0, hi = rv.size();
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (rv[mid] < r)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    lv[p] = detail::has_normal(nv, p) && lo < rv.size() && rv[lo] == r
+                ? static_cast<std::int32_t>(lo + 1)
+                : 0;
+  });
+  return out;
+}
+
+}  // namespace disc

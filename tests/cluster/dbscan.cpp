@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace cluster_dbscan_test {
@@ -93,7 +94,17 @@ disc::dbscan_result<disc::memory_space_t<P>> check(const P& policy, const std::v
   std::size_t bad_core = 0, bad_label = 0;
   for (std::size_t i = 0; i < pts.size(); ++i) {
     bad_core += core[i] != want.core[i];
-    bad_label += labels[i] != want.labels[i];
+    if (labels[i] != want.labels[i] && bad_label++ == 0) {
+      // Say enough about the first mismatch to reproduce it: the point and its core neighbours.
+      std::string near_cores;
+      for (std::size_t k = 0; k < pts.size(); ++k)
+        if (want.core[k] && near(pts[i], pts[k], eps))
+          near_cores += " " + std::to_string(k) + ":" + std::to_string(want.labels[k]) + "/"
+                        + std::to_string(labels[k]);
+      UNSCOPED_INFO("point " << i << " core " << int(want.core[i]) << " label " << labels[i]
+                             << " want " << want.labels[i]
+                             << "; cores within eps (want/got):" << near_cores);
+    }
   }
   CHECK(bad_core == 0);
   CHECK(bad_label == 0);

@@ -135,9 +135,8 @@ void check_against_brute_force(const P& policy, const cloud& c, float size, bool
 
 }  // namespace geometry_segment_voxels_test
 
-using namespace geometry_segment_voxels_test;
-
 TEMPLATE_TEST_CASE("voxelize_segments matches brute force", "[geometry]", DISC_TEST_POLICIES) {
+  using namespace geometry_segment_voxels_test;
   const auto policy = disc_test::make_policy<TestType>();
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const cloud c = random_cloud(seed, 60, 4.0f);
@@ -150,6 +149,7 @@ TEMPLATE_TEST_CASE("voxelize_segments matches brute force", "[geometry]", DISC_T
 
 TEMPLATE_TEST_CASE("voxelize_segments of empty inputs and single points", "[geometry]",
                    DISC_TEST_POLICIES) {
+  using namespace geometry_segment_voxels_test;
   const auto policy = disc_test::make_policy<TestType>();
   cloud none;
   none.offsets = {0, 0, 0};
@@ -166,6 +166,7 @@ TEMPLATE_TEST_CASE("voxelize_segments of empty inputs and single points", "[geom
 
 TEMPLATE_TEST_CASE("voxelize_segments without normals gives zero normals", "[geometry]",
                    DISC_TEST_POLICIES) {
+  using namespace geometry_segment_voxels_test;
   const auto policy = disc_test::make_policy<TestType>();
   const std::vector<disc::vec3f> p{{0.01f, 0.01f, 0.01f}, {0.02f, 0.01f, 0.01f}, {1, 1, 1}};
   const std::vector<std::uint32_t> off{0, 3};
@@ -180,6 +181,7 @@ TEMPLATE_TEST_CASE("voxelize_segments without normals gives zero normals", "[geo
 }
 
 TEMPLATE_TEST_CASE("voxelize_segments checks its inputs", "[geometry]", DISC_TEST_POLICIES) {
+  using namespace geometry_segment_voxels_test;
   const auto policy = disc_test::make_policy<TestType>();
   const std::vector<disc::vec3f> p{{0, 0, 0}, {1, 1, 1}};
   auto pts = disc_test::on(policy, p);

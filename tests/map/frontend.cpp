@@ -98,9 +98,8 @@ host_result<P> to_host(const P& policy, const R& r) {
 
 }  // namespace map_frontend_test
 
-using namespace map_frontend_test;
-
 TEMPLATE_TEST_CASE("run_frontend on a plane with outliers", "[map]", DISC_TEST_POLICIES) {
+  using namespace map_frontend_test;
   const auto policy = disc_test::make_policy<TestType>();
   const scene s = make_scene();
   auto depth = disc_test::on(policy, s.depth);
@@ -133,6 +132,7 @@ TEMPLATE_TEST_CASE("run_frontend on a plane with outliers", "[map]", DISC_TEST_P
 
 TEMPLATE_TEST_CASE("run_frontend on the Replica frame equals its stages", "[map]",
                    DISC_TEST_POLICIES) {
+  using namespace map_frontend_test;
   const auto policy = disc_test::make_policy<TestType>();
   const std::string root = DISC_TEST_DATA_DIR;
   const auto img =
@@ -191,6 +191,7 @@ TEMPLATE_TEST_CASE("run_frontend on the Replica frame equals its stages", "[map]
 
 #if DISC_HAS_CUDA
 TEST_CASE("run_frontend gives the same voxels on both backends", "[map][cuda]") {
+  using namespace map_frontend_test;
   const scene s = make_scene();
   auto run = [&](const auto& policy) {
     auto depth = disc_test::on(policy, s.depth);

@@ -18,7 +18,7 @@
 
 namespace map_replica_test {
 
-constexpr std::uint32_t channels = 4, grid_rows = 17, grid_cols = 30;
+constexpr std::uint32_t replica_channels = 4, replica_rows = 17, replica_cols = 30;
 
 inline std::string frame_path(int i) {
   char name[64];
@@ -37,10 +37,11 @@ TEMPLATE_TEST_CASE("the mapper on Replica room0 keeps surfaces whole", "[map]",
   disc::mapper_config cfg;
   cfg.frontend.stride = 2;
   cfg.min_observations = 1;
-  disc::mapper<TestType> m(policy, cfg, channels, channels);
+  disc::mapper<TestType> m(policy, cfg, replica_channels, replica_channels);
   // Constant features: every DINO cosine is 1, every CLIP view has the same semantics.
-  std::vector<float> grid(grid_rows * grid_cols * channels, 0.0f), global(channels, 0.0f);
-  for (std::size_t i = 0; i < grid.size(); i += channels)
+  std::vector<float> grid(replica_rows * replica_cols * replica_channels, 0.0f),
+      global(replica_channels, 0.0f);
+  for (std::size_t i = 0; i < grid.size(); i += replica_channels)
     grid[i] = 1.0f;
   global[0] = 1.0f;
   auto grid_buf = disc_test::on(policy, grid);
@@ -61,10 +62,20 @@ TEMPLATE_TEST_CASE("the mapper on Replica room0 keeps surfaces whole", "[map]",
     f.depth = depth;
     f.camera_to_world = pose;
     f.masks = disc::frame_masks::from_labels(seg.labels, seg.count, cam.width, cam.height);
-    const auto h = static_cast<std::uint32_t>(cam.height),
-               w = static_cast<std::uint32_t>(cam.width);
-    f.dino = {grid_buf, {}, grid_rows, grid_cols, channels, h, w};
-    f.clip = {grid_buf, global_buf, grid_rows, grid_cols, channels, h, w};
+    f.dino = {grid_buf,
+              {},
+              replica_rows,
+              replica_cols,
+              replica_channels,
+              static_cast<std::uint32_t>(cam.height),
+              static_cast<std::uint32_t>(cam.width)};
+    f.clip = {grid_buf,
+              global_buf,
+              replica_rows,
+              replica_cols,
+              replica_channels,
+              static_cast<std::uint32_t>(cam.height),
+              static_cast<std::uint32_t>(cam.width)};
     const auto st = m.integrate(f);
     REQUIRE(st.segments_used > 3);
     if (i == 0) first_voxels = st.voxels;
@@ -92,7 +103,8 @@ TEMPLATE_TEST_CASE("the mapper on Replica room0 keeps surfaces whole", "[map]",
   // segments of 20 frames collapse into few instances.
   const std::size_t final_voxels = m.map().voxel_count();
   INFO("voxels after frame 0: " << first_voxels << ", after 20: " << final_voxels << "; "
-       << integrated << " segments integrated into " << m.map().alive_count() << " instances");
+                                << integrated << " segments integrated into "
+                                << m.map().alive_count() << " instances");
   REQUIRE(final_voxels < 2 * first_voxels);
   REQUIRE(m.map().alive_count() * 4 < integrated);
   // Frame 0's largest surface is one instance at the end.

@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -96,14 +97,13 @@ disc::dbscan_result<disc::memory_space_t<P>> check(const P& policy, const std::v
     bad_core += core[i] != want.core[i];
     if (labels[i] != want.labels[i] && bad_label++ == 0) {
       // Say enough about the first mismatch to reproduce it: the point and its core neighbours.
-      std::string near_cores;
+      std::ostringstream near_cores;
       for (std::size_t k = 0; k < pts.size(); ++k)
         if (want.core[k] && near(pts[i], pts[k], eps))
-          near_cores += " " + std::to_string(k) + ":" + std::to_string(want.labels[k]) + "/"
-                        + std::to_string(labels[k]);
+          near_cores << ' ' << k << ':' << want.labels[k] << '/' << labels[k];
       UNSCOPED_INFO("point " << i << " core " << int(want.core[i]) << " label " << labels[i]
                              << " want " << want.labels[i]
-                             << "; cores within eps (want/got):" << near_cores);
+                             << "; cores within eps (want/got):" << near_cores.str());
     }
   }
   CHECK(bad_core == 0);

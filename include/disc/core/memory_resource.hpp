@@ -156,8 +156,10 @@ class async_memory_resource final : public device_memory_resource {
   }
 };
 
-/// The process-wide default device resource (an `async_memory_resource`).
-inline device_memory_resource* default_device_resource() noexcept {
+/// The process-wide default device resource (an `async_memory_resource`). Throws `disc::error`
+/// when no usable device or driver exists (so `disc::cuda{}` reports it instead of terminating);
+/// the next call tries again.
+inline device_memory_resource* default_device_resource() {
   static async_memory_resource resource;
   return &resource;
 }

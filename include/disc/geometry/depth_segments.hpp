@@ -68,8 +68,8 @@ depth_segmentation<memory_space_t<P>> depth_segments(const P& policy, const pinh
   buffer<std::uint32_t, M> size(policy, n);
   fill(policy, size, 0u);
   auto sv = size.view();
+  detail::uf_flatten(policy, pv);
   for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
-    pv[p] = detail::uf_find(pv, static_cast<std::uint32_t>(p));
     if (detail::has_normal(nv, p)) atomic_fetch_add(sv[pv[p]], 1u);
   });
   buffer<std::uint32_t, M> roots(policy, n);

@@ -49,9 +49,7 @@ void dbscan_unite_cores(const P& policy, grid_ref g, double eps2, view<const std
       }
     }
   });
-  for_each_index(policy, parent.size(), [=] DISC_HD(std::size_t i) {
-    if (core[i]) atomic_store(parent[i], uf_find(parent, static_cast<std::uint32_t>(i)));
-  });
+  uf_flatten(policy, parent);  // non-core points are their own roots
 }
 
 /// Numbers components per segment in order of their smallest point index: rank[i] (size n + 1)

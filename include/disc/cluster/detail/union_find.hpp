@@ -5,10 +5,14 @@
 // ever decrease. Finds halve paths with plain atomic stores: they only write an ancestor into a
 // node that is already not a root, which can never undo a link. Relaxed ordering suffices since
 // every write moves a parent to one of its ancestors (the scheme of ECL-CC and of Jayanti and
-// Tarjan's randomised-free variant).
+// Tarjan's randomised-free variant). A halving find racing with a flattening pass can store a stale
+// grandparent over a node just set to its root, so final roots come from uf_flatten, which only
+// reads while it walks.
 #pragma once
 
+#include <disc/core/algorithm.hpp>
 #include <disc/core/atomic.hpp>
+#include <disc/core/buffer.hpp>
 #include <disc/core/view.hpp>
 
 #include <cstdint>
@@ -40,6 +44,30 @@ DISC_HD inline void uf_unite(view<std::uint32_t> parent, std::uint32_t a, std::u
     }
     if (atomic_cas(parent[a], a, b) == a) return;  // a was still a root: linked
   }
+}
+
+/// The root of `x` without writing: for passes where other threads may be writing roots, since a
+/// path-halving find could store a stale grandparent over a node another thread just flattened.
+DISC_HD inline std::uint32_t uf_root(view<const std::uint32_t> parent, std::uint32_t x) {
+  std::uint32_t p = parent[x];
+  while (p != x) {
+    x = p;
+    p = parent[x];
+  }
+  return x;
+}
+
+/// parent[i] = the root of i for every i, once all unions are done: roots are read without
+/// writes into a scratch array, then copied back, so no find can undo another's flattening.
+template <class P>
+void uf_flatten(const P& policy, view<std::uint32_t> parent) {
+  buffer<std::uint32_t, memory_space_t<P>> root(policy, parent.size());
+  auto rv = root.view();
+  const view<const std::uint32_t> cp = parent;
+  for_each_index(policy, parent.size(), [=] DISC_HD(std::size_t i) {
+    rv[i] = uf_root(cp, static_cast<std::uint32_t>(i));
+  });
+  copy(policy, root, parent);
 }
 
 }  // namespace disc::detail

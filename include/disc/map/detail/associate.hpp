@@ -79,9 +79,7 @@ buffer<std::uint32_t, M> unite_nodes(const P& policy, const node_voxels& nv,
     uf_unite(pv, a, b);
     atomic_fetch_add(cnt[0], 1u);
   });
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    pv[i] = uf_find(pv, static_cast<std::uint32_t>(i));
-  });
+  uf_flatten(policy, pv);
   unions = to_host(policy, passed)[0];
   return parent;
 }

@@ -1,0 +1,164 @@
+// disc_demo's ground truth: the voxels each scene instance was observed in, accumulated from the
+// clean rendered depth and instance images of every integrated frame, and each instance's
+// observed coverage (the fraction of its exposed surface that those voxels reach).
+//
+// A (voxel, instance) observation is one 64-bit code, voxel-major: code = voxel * R + instance,
+// with voxel a dense index into the scene's bounding grid and R = instances + 1. Sorting codes
+// therefore groups the instances of a voxel together, so the same sorted array answers "which
+// instances own this voxel" (a range) and "did instance i see voxel v" (one lookup).
+#pragma once
+
+#include <disc/core.hpp>
+#include <disc/geometry/camera.hpp>
+#include <disc/sim/scene_types.hpp>
+#include <disc/voxel/voxel_key.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace disc_demo {
+
+/// Dense indices of the voxels of a scene's bounding box (plus a one-voxel margin), combined
+/// with instance ids into sortable codes.
+struct voxel_coder {
+  static constexpr std::uint64_t invalid = std::numeric_limits<std::uint64_t>::max();
+  float voxel_size = 0;
+  std::int32_t x0 = 0, y0 = 0, z0 = 0;  ///< voxel coordinates of the grid's first voxel
+  std::uint64_t nx = 0, ny = 0, nz = 0;
+  std::uint64_t radix = 1;  ///< instances + 1
+
+  /// The grid of scene `s` at `size`; throws disc::error when codes would not fit 64 bits.
+  static voxel_coder of(const disc::sim::scene& s, float size) {
+    disc::aabb<float> b = disc::aabb<float>::empty();
+    for (const auto& p : s.primitives)
+      b = disc::merge(b, p.bounds);
+    disc::require(disc::is_valid(b), "disc_demo", "the scene has no primitives");
+    voxel_coder c;
+    c.voxel_size = size;
+    c.x0 = static_cast<std::int32_t>(std::floor(b.min.x / size)) - 1;
+    c.y0 = static_cast<std::int32_t>(std::floor(b.min.y / size)) - 1;
+    c.z0 = static_cast<std::int32_t>(std::floor(b.min.z / size)) - 1;
+    c.nx = static_cast<std::uint64_t>(std::floor(b.max.x / size)) - c.x0 + 2;
+    c.ny = static_cast<std::uint64_t>(std::floor(b.max.y / size)) - c.y0 + 2;
+    c.nz = static_cast<std::uint64_t>(std::floor(b.max.z / size)) - c.z0 + 2;
+    c.radix = s.instances.size() + 1;
+    const long double codes = static_cast<long double>(c.nx) * c.ny * c.nz * c.radix;
+    disc::require(codes < 1.8e19L, "disc_demo",
+                  "the scene is too large for 64-bit ground-truth codes at this voxel size");
+    return c;
+  }
+  /// The dense index of `k`, or invalid outside the grid.
+  DISC_HD std::uint64_t index(disc::voxel_key k) const {
+    const std::int64_t x = std::int64_t{k.x()} - x0, y = std::int64_t{k.y()} - y0,
+                       z = std::int64_t{k.z()} - z0;
+    if (x < 0 || y < 0 || z < 0) return invalid;
+    if (std::uint64_t(x) >= nx || std::uint64_t(y) >= ny || std::uint64_t(z) >= nz) return invalid;
+    return (std::uint64_t(x) * ny + std::uint64_t(y)) * nz + std::uint64_t(z);
+  }
+  DISC_HD std::uint64_t code(std::uint64_t voxel, std::uint32_t instance) const {
+    return voxel * radix + instance;
+  }
+  /// The voxel centre of dense index v.
+  [[nodiscard]] disc::vec3f centre(std::uint64_t v) const {
+    const auto z = static_cast<std::int32_t>(v % nz), y = static_cast<std::int32_t>(v / nz % ny),
+               x = static_cast<std::int32_t>(v / nz / ny);
+    return {(x0 + x + 0.5f) * voxel_size, (y0 + y + 0.5f) * voxel_size,
+            (z0 + z + 0.5f) * voxel_size};
+  }
+};
+
+/// Writes the code of every pixel's (voxel, instance), or invalid where the pixel has no depth
+/// in [min_depth, max_depth], no instance, or a column or row that is not a multiple of
+/// `stride` (the mapper's back-projection stride). A named function: nvcc's extended lambdas
+/// need one.
+template <class P>
+void pixel_codes(const P& policy, const voxel_coder& coder, const disc::pinhole_camera& cam,
+                 const disc::rigid_transform& pose, disc::view<const float> depth,
+                 disc::view<const std::uint32_t> instance, float min_depth, float max_depth,
+                 std::size_t stride, disc::view<std::uint64_t> out) {
+  const auto w = static_cast<std::size_t>(cam.width);
+  disc::for_each_index(policy, out.size(), [=] DISC_HD(std::size_t i) {
+    const float z = depth[i];
+    std::uint64_t c = voxel_coder::invalid;
+    const bool sampled = (i % w) % stride == 0 && (i / w) % stride == 0;
+    if (sampled && instance[i] != 0 && z >= min_depth && z <= max_depth) {
+      const disc::vec3f p =
+          pose.apply(cam.unproject(static_cast<float>(i % w), static_cast<float>(i / w), z));
+      disc::voxel_key k;
+      if (disc::voxel_of(p, coder.voxel_size, k) == disc::voxel_status::ok) {
+        const std::uint64_t v = coder.index(k);
+        if (v != voxel_coder::invalid) c = coder.code(v, instance[i]);
+      }
+    }
+    out[i] = c;
+  });
+}
+
+/// The observed (voxel, instance) codes of all frames so far, sorted and unique on the host.
+/// Each frame's codes are sorted and deduplicated with the policy; the host merges them in
+/// geometrically growing batches, so the total work stays O(N log N).
+class truth_accumulator {
+ public:
+  truth_accumulator(voxel_coder coder, float min_depth, float max_depth, int stride = 1)
+      : coder_(coder),
+        min_depth_(min_depth),
+        max_depth_(max_depth),
+        stride_(static_cast<std::size_t>(stride)) {}
+
+  template <class P>
+  void add_frame(const P& policy, const disc::pinhole_camera& cam, const Eigen::Matrix4f& pose,
+                 disc::view<const float> clean_depth, disc::view<const std::uint32_t> instance) {
+    using M = disc::memory_space_t<P>;
+    disc::buffer<std::uint64_t, M> codes(policy, cam.pixel_count());
+    pixel_codes(policy, coder_, cam, disc::to_rigid_transform(pose, "disc_demo"), clean_depth,
+                instance, min_depth_, max_depth_, stride_, codes.view());
+    disc::sort(policy, codes);
+    const std::size_t n = disc::unique(policy, codes);
+    const auto host = disc::to_host(policy, codes.view().first(n));
+    for (std::uint64_t c : host)
+      if (c != voxel_coder::invalid) pending_.push_back(c);
+    if (pending_.size() > std::max<std::size_t>(std::size_t{1} << 21, codes_.size())) flush();
+  }
+
+  /// The sorted unique codes (merging what is pending).
+  const std::vector<std::uint64_t>& codes() {
+    flush();
+    return codes_;
+  }
+  [[nodiscard]] const voxel_coder& coder() const { return coder_; }
+
+ private:
+  void flush() {
+    if (pending_.empty()) return;
+    std::sort(pending_.begin(), pending_.end());
+    pending_.erase(std::unique(pending_.begin(), pending_.end()), pending_.end());
+    std::vector<std::uint64_t> merged;
+    merged.reserve(codes_.size() + pending_.size());
+    std::set_union(codes_.begin(), codes_.end(), pending_.begin(), pending_.end(),
+                   std::back_inserter(merged));
+    codes_ = std::move(merged);
+    pending_.clear();
+  }
+
+  voxel_coder coder_;
+  float min_depth_, max_depth_;
+  std::size_t stride_;
+  std::vector<std::uint64_t> codes_, pending_;
+};
+
+/// Observed voxels per instance id (index = id) from sorted codes.
+inline std::vector<std::uint64_t> observed_counts(const voxel_coder& coder,
+                                                  const std::vector<std::uint64_t>& codes) {
+  std::vector<std::uint64_t> count(coder.radix, 0);
+  for (std::uint64_t c : codes)
+    ++count[c % coder.radix];
+  return count;
+}
+
+}  // namespace disc_demo
+
+#include "coverage.hpp"

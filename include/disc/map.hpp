@@ -1,6 +1,7 @@
 // disc map: the instance map, the front end composed, the DISC mapper, queries, persistence.
 #pragma once
 
+#include <disc/map/adjacency.hpp>
 #include <disc/map/frontend.hpp>
 #include <disc/map/instance_map.hpp>
 #include <disc/map/mapper.hpp>

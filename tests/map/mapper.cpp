@@ -253,3 +253,28 @@ TEMPLATE_TEST_CASE("integrate rejects frames that disagree with the map", "[map]
   disc_test::require_disc_error([&] { disc::mapper<TestType>(policy, bad, channels, channels); },
                                 "assoc_overlap must lie in [0, 1]");
 }
+
+#if DISC_HAS_CUDA
+TEST_CASE("host and cuda mappers build the same instances", "[map][cuda]") {
+  using namespace map_scene_test;
+  const std::vector<box_object> boxes{{{-0.9f, -0.2f, 0.0f}, {-0.35f, 0.2f, 0.4f}, 1},
+                                      {{-0.3f, -0.2f, 0.0f}, {0.3f, 0.2f, 0.4f}, 2},
+                                      {{0.35f, -0.2f, 0.0f}, {0.9f, 0.2f, 0.4f}, 3}};
+  const feature_model dino(41, 3), clip(42, 3);
+  auto run = [&](const auto& policy) {
+    using P = std::decay_t<decltype(policy)>;
+    disc::mapper<P> m(policy, small_config(), channels, channels);
+    for (int k = 0; k < 4; ++k) {
+      const auto pose = look_at({0.5f * static_cast<float>(k) - 0.7f, -2.0f, 0.9f}, {0, 0, 0.2f});
+      const auto f = make_frame(
+          policy, boxes, pose, dino, clip, 3,
+          [](int id, int u, int) { return u < W / 2 ? id : (id % 3) + 1; },
+          80 + static_cast<std::uint64_t>(k));
+      m.integrate(f.input());
+    }
+    m.finalize();
+    return voxel_sets(policy, m);
+  };
+  REQUIRE(run(disc::host{}) == run(disc::cuda{}));
+}
+#endif

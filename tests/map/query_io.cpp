@@ -94,6 +94,24 @@ TEMPLATE_TEST_CASE("queries find the right instances", "[map]", DISC_TEST_POLICI
       policy, disc::voxel_scores(policy, m.map(), index,
                                  disc::view<const float>(tv.view().subview(channels, channels))));
   REQUIRE(vs.size() == index.size());
+  // Each voxel scores the best cosine of its owners' CLIP features with text 2, recomputed here.
+  const auto feats = disc::to_host(policy, m.map().clip().features());
+  const auto starts = disc::to_host(policy, index.starts()),
+             owners = disc::to_host(policy, index.owners());
+  for (std::size_t r = 0; r < vs.size(); ++r) {
+    double best = -2;
+    for (std::uint32_t j = starts[r]; j < starts[r + 1]; ++j) {
+      double ab = 0, aa = 0, bb = 0;
+      for (std::uint32_t c = 0; c < channels; ++c) {
+        const double a = feats[owners[j] * channels + c], b = text[channels + c];
+        ab += a * b;
+        aa += a * a;
+        bb += b * b;
+      }
+      best = std::max(best, ab / std::sqrt(aa * bb));
+    }
+    REQUIRE(vs[r] == Approx(best).margin(1e-4));
+  }
   // Boxes.
   const auto in = disc::to_host(
       policy, disc::instances_in_box(policy, m.map(), {{-0.1f, -0.1f, 0.1f}, {0.1f, 0.1f, 0.2f}}));
@@ -167,7 +185,7 @@ TEMPLATE_TEST_CASE("save and load round-trip exactly; corrupt files are rejected
   // A save that cannot write leaves the old file as it was.
   disc_test::require_disc_error(
       [&] { disc::save_map(policy, m.map(), 0, std::filesystem::path("/nonexistent/dir/x.map")); },
-      "cannot open");
+      "cannot be opened for writing");
   std::filesystem::remove(file);
 }
 

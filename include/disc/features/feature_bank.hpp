@@ -107,7 +107,9 @@ class feature_bank {
     detail::require_accessible(policy, c, where, "counts");
     const std::size_t bad = transform_reduce(
         policy, size_,
-        [=] DISC_HD(std::size_t i) -> std::size_t { return w[i] >= 0.0f && w[i] <= std::numeric_limits<float>::max() ? 0u : 1u; },
+        [=] DISC_HD(std::size_t i) -> std::size_t {
+          return w[i] >= 0.0f && w[i] <= std::numeric_limits<float>::max() ? 0u : 1u;
+        },
         std::size_t{0}, plus{});
     require(bad == 0, where, std::to_string(bad) + " weights are negative or not finite");
     copy(policy, w, weight_.view().first(size_));

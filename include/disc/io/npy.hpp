@@ -4,6 +4,7 @@
 #pragma once
 
 #include <disc/features/half.hpp>
+#include <disc/io/detail/atomic_write.hpp>
 #include <disc/io/detail/npy_header.hpp>
 
 #include <concepts>
@@ -187,28 +188,12 @@ inline void write_npy(const std::filesystem::path& path, const npy_array& array)
           path.string() + ": " + std::to_string(array.bytes.size()) + " bytes for shape "
               + detail::npy_shape_text(array.shape) + " of " + to_string(array.dtype) + " ("
               + std::to_string(expected) + " expected)");
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    require(static_cast<bool>(out), where, tmp.string() + ": cannot be opened for writing");
+  detail::write_atomically(path, where, [&](std::ofstream& out) {
     const std::string pre = detail::npy_preamble(array.dtype, array.shape);
     out.write(pre.data(), static_cast<std::streamsize>(pre.size()));
     out.write(reinterpret_cast<const char*>(array.bytes.data()),
               static_cast<std::streamsize>(array.bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw error(where, tmp.string() + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw error(where, path.string() + ": cannot rename " + tmp.string() + " over it");
-  }
+  });
 }
 
 /// Writes `values` with `shape` (whose product must be values.size()) as an NPY file.

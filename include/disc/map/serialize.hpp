@@ -11,6 +11,7 @@
 // over the target, so an interrupted save leaves the previous file intact.
 #pragma once
 
+#include <disc/io/detail/atomic_write.hpp>
 #include <disc/io/point_cloud.hpp>
 #include <disc/map/instance_map.hpp>
 
@@ -125,7 +126,9 @@ void save_map(const P& policy, const instance_map<M>& map, std::uint32_t frames,
       keys.push_back(heap[begin + k].bits);
   }
   detail::byte_writer w;
-  w.bytes.insert(w.bytes.end(), detail::map_magic, detail::map_magic + 8);
+  w.bytes.reserve(64 + rec.size() * sizeof(instance_record) + keys.size() * 8);
+  for (char c : detail::map_magic)
+    w.bytes.push_back(c);
   w.put(map_format_version);
   w.put(std::uint32_t{0x01020304});
   w.put(map.voxel_size());
@@ -139,18 +142,9 @@ void save_map(const P& policy, const instance_map<M>& map, std::uint32_t frames,
   detail::put_bank(policy, w, map.dino());
   detail::put_bank(policy, w, map.clip());
   w.put(detail::fnv1a(w.bytes, w.bytes.size()));
-  const std::filesystem::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    require(static_cast<bool>(out), where, "cannot open " + tmp.string() + " for writing");
+  io::detail::write_atomically(file, where, [&](std::ofstream& out) {
     out.write(w.bytes.data(), static_cast<std::streamsize>(w.bytes.size()));
-    out.flush();
-    require(static_cast<bool>(out), where, "writing " + tmp.string() + " failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  require(!ec, where,
-          "cannot rename " + tmp.string() + " to " + file.string() + ": " + ec.message());
+  });
 }
 
 /// A map read back by load_map.

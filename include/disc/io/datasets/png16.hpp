@@ -5,6 +5,7 @@
 #pragma once
 
 #include <disc/core/error.hpp>
+#include <disc/io/detail/atomic_write.hpp>
 #include <disc/io/detail/text.hpp>
 
 #include <stb/stb_image.h>
@@ -166,25 +167,9 @@ inline void write_png16(const std::filesystem::path& path, int width, int height
   detail::png_chunk(png, "IHDR", ihdr);
   detail::png_chunk(png, "IDAT", detail::zlib_stored(raw));
   detail::png_chunk(png, "IEND", {});
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    require(static_cast<bool>(out), where, tmp.string() + ": cannot be opened for writing");
+  detail::write_atomically(path, where, [&](std::ofstream& out) {
     out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw error(where, tmp.string() + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw error(where, path.string() + ": cannot rename " + tmp.string() + " over it");
-  }
+  });
 }
 
 }  // namespace disc::io

@@ -1,7 +1,9 @@
-// The broad phase over instance boxes, kept at amortised per-frame cost: an LBVH over the boxes
-// as they were at its last build, plus a short list of instances changed since (tested one by
-// one). The tree is rebuilt only when that list outgrows a fraction of the tree, so a frame never
-// pays for the whole map; a rebuild costs O(map) once per O(map) changes.
+// The broad phase over instance boxes: an LBVH over the boxes as they were at its last build,
+// plus the list of instances changed since, tested one by one against every query box. The tree
+// is rebuilt when that list passes max(256, tree / 4), so rebuilds cost O(1) amortised per
+// change; the price is that a frame tests up to tree / 4 changed boxes per segment, a pass that
+// grows with the map in the worst case (cheap box tests, but not bounded by the frame). An
+// incrementally updated tree would remove it.
 #pragma once
 
 #include <disc/core.hpp>

@@ -57,6 +57,13 @@ target_compile_options(disc_warnings INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Werror>
   $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra,-Werror
                              --diag-suppress=20011,20012,20013,20014,20015>)
+# g++ 13 reports -Wstringop-overflow false positives inside libstdc++/Thrust code that nvcc's
+# host pass instantiates (GCC bugs 106199/109717); g++ 12 (CI) does not, so only 13+ skips it.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 13)
+  target_compile_options(disc_warnings INTERFACE
+    $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wno-stringop-overflow>
+    $<$<COMPILE_LANGUAGE:CXX>:-Wno-stringop-overflow>)
+endif()
 
 # disc/io/depth_image.hpp decodes PNG with stb_image (Debian's libstb-dev: header + libstb.so);
 # the tests and examples that read depth images link disc::stb.

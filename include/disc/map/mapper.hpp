@@ -104,7 +104,7 @@ class mapper {
     apply(plan, nv, detail::frame_feature_rows<memory_space>{}, fs);
     st.merged = fs.merged;
     st.dropped = detail::drop_small(policy_, map_, config_.min_voxels, config_.min_observations);
-    index_.rebuild(policy_, map_);
+    index_.rebuild(policy_, map_.records());
     st.instances = map_.alive_count();
     return st;
   }
@@ -120,7 +120,7 @@ class mapper {
     map_ = std::move(map);
     frames_ = frames;
     index_ = detail::box_index<memory_space>(policy_);
-    index_.rebuild(policy_, map_);
+    index_.rebuild(policy_, map_.records());
   }
 
  private:
@@ -149,8 +149,7 @@ class mapper {
     st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);
     detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
     st.associated = detail::count_associated(policy_, nv, plan, map_.size() - plan.new_instances);
-    index_.mark(policy_, cv.survivors.view());
-    index_.maybe_rebuild(policy_, map_);
+    index_.update(policy_, map_.records(), cv.survivors.view());
   }
 
   P policy_;

@@ -1,9 +1,13 @@
-// The broad phase over instance boxes: an LBVH over the boxes as they were at its last build,
-// plus the list of instances changed since, tested one by one against every query box. The tree
-// is rebuilt when that list passes max(256, tree / 4), so rebuilds cost O(1) amortised per
-// change; the price is that a frame tests up to tree / 4 changed boxes per segment, a pass that
-// grows with the map in the worst case (cheap box tests, but not bounded by the frame). An
-// incrementally updated tree would remove it.
+// The broad phase over instance boxes, with a per-frame cost bounded by the frame: the
+// logarithmic method (Bentley and Saxe) over LBVHs. Changed instances join a short pending list
+// that queries test box by box; when it outgrows `base` ids it is merged, with the instances'
+// current boxes, into the first level that can hold it (level k holds at most base * fan^(k+1)
+// ids), emptying the levels below, which it absorbs. An id is rebuilt at most fan times per level
+// and there are O(log N) levels, so a change costs O(fan log N) amortised, and a query visits
+// the pending list and one tree per level. An entry goes stale when its instance changes again
+// (a newer entry, or the pending list, holds the new box) or dies; every hit is checked against
+// the instance's current box and alive flag, and merges drop stale entries, so results are
+// exact.
 #pragma once
 
 #include <disc/core.hpp>
@@ -11,107 +15,209 @@
 #include <disc/spatial/lbvh.hpp>
 
 #include <cstdint>
+#include <vector>
 
 namespace disc::detail {
+
+inline constexpr int max_box_levels = 24;
+
+/// Whether a record belongs in a tree: alive, with a box (an empty box meets no query, and the
+/// instance is updated again once it has voxels).
+DISC_HD inline bool indexable(const instance_record& r) {
+  return r.alive != 0 && is_valid(r.box);
+}
+
+/// The kernel-side view of a box_index: the trees and their leaf ids, then the pending list.
+struct box_levels_ref {
+  lbvh_ref<float> tree[max_box_levels] = {};
+  const std::uint32_t* ids[max_box_levels] = {};
+  const std::uint32_t* pending = nullptr;
+  std::uint32_t pending_size = 0;
+  std::uint32_t levels = 0;
+  view<const instance_record> rec;
+  view<const aabb<float>> queries;
+  float margin = 0;
+
+  /// Work items: (query q, structure l) as q * (levels + 1) + l; l == levels is the pending list.
+  DISC_HD std::size_t items() const noexcept { return queries.size() * (levels + 1); }
+
+  /// Calls emit(id) for every alive instance whose current box, grown by margin, meets the
+  /// query of `item`, as found in the structure of `item` (an id may come from several).
+  template <class Emit>
+  DISC_HD void visit(std::size_t item, Emit&& emit) const {
+    const std::size_t q = item / (levels + 1);
+    const auto l = static_cast<std::uint32_t>(item % (levels + 1));
+    const aabb<float> query = queries[q];
+    const auto hit = [&](std::uint32_t id) {
+      if (rec[id].alive && intersects(inflate(rec[id].box, margin), query)) emit(id);
+    };
+    if (l == levels) {
+      for (std::uint32_t i = 0; i < pending_size; ++i)
+        hit(pending[i]);
+      return;
+    }
+    // inflate is monotone, so a node whose grown box misses the query holds no grown leaf that
+    // meets it: the same test as the exact one, no rounding gap.
+    const std::uint32_t* leaf_ids = ids[l];
+    tree[l].traverse([&](const aabb<float>& b) { return intersects(inflate(b, margin), query); },
+                     [&](std::uint32_t leaf) { hit(leaf_ids[leaf]); });
+  }
+};
 
 template <memory_space M>
 class box_index {
  public:
+  static constexpr std::size_t base = 1024, fan = 4;
+
   box_index() = default;
   template <policy_for<M> P>
-  explicit box_index(const P& policy) : tree_ids_(policy, 0), dirty_(policy, 0) {}
+  explicit box_index(const P& policy) : pending_(policy, 0) {}
 
   /// Alive instances whose current box, grown by margin, meets one of the query boxes; sorted,
   /// unique.
   template <policy_for<M> P>
   buffer<std::uint32_t, M> candidates(const P& policy, view<const instance_record> rec,
                                       view<const aabb<float>> queries, float margin) const {
-    buffer<std::uint32_t, M> hits(policy, 0);
-    std::size_t n_tree = 0;
-    if (tree_size_ > 0 && !queries.empty()) {
-      const auto r = tree_.query_overlaps(policy, queries, margin);
-      n_tree = r.indices.size();
-      hits = buffer<std::uint32_t, M>(policy, n_tree + dirty_count_ * queries.size());
-      auto hv = hits.view();
-      auto ti = tree_ids_.view();
-      auto ri = r.indices.view();
-      for_each_index(policy, n_tree, [=] DISC_HD(std::size_t i) { hv[i] = ti[ri[i]]; });
-    } else {
-      hits = buffer<std::uint32_t, M>(policy, dirty_count_ * queries.size());
-    }
-    auto hv = hits.view();
-    auto dv = dirty_.view();
-    const std::size_t nd = dirty_count_;
-    for_each_index(policy, nd * queries.size(),
-                   [=] DISC_HD(std::size_t i) { hv[n_tree + i] = dv[i % nd]; });
-    // Keep the hits whose current box (not the one the tree was built with) meets the query.
-    const std::size_t n = hits.size();
-    buffer<std::uint32_t, M> keep(policy, n);
-    const std::size_t kept =
-        copy_if(policy, hits, keep, [=] DISC_HD(std::uint32_t id) { return rec[id].alive != 0; });
-    keep.resize(policy, kept);
-    sort(policy, keep);
-    const std::size_t u = unique(policy, keep);
-    keep.resize(policy, u);
-    return filter_exact(policy, rec, queries, margin, std::move(keep));
-  }
-
-  /// Records that `ids` changed (or were created) since the last build.
-  template <policy_for<M> P>
-  void mark(const P& policy, view<const std::uint32_t> ids) {
-    if (ids.empty()) return;
-    buffer<std::uint32_t, M> next(policy, dirty_count_ + ids.size());
-    copy(policy, dirty_.view().first(dirty_count_), next.view().first(dirty_count_));
-    copy(policy, ids, next.view().subview(dirty_count_, ids.size()));
-    sort(policy, next);
-    dirty_count_ = unique(policy, next);
-    dirty_ = std::move(next);
-  }
-
-  /// Rebuilds the tree over the alive instances when the changed list has outgrown it.
-  template <policy_for<M> P>
-  void maybe_rebuild(const P& policy, const instance_map<M>& map) {
-    if (dirty_count_ <= rebuild_floor && dirty_count_ * 4 <= tree_size_) return;
-    rebuild(policy, map);
-  }
-  template <policy_for<M> P>
-  void rebuild(const P& policy, const instance_map<M>& map) {
-    tree_ids_ = map.alive_ids(policy);
-    buffer<aabb<float>, M> boxes(policy, tree_ids_.size());
-    auto rec = map.records();
-    auto ids = tree_ids_.view();
-    auto bv = boxes.view();
-    for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t i) { bv[i] = rec[ids[i]].box; });
-    tree_.build(policy, boxes);
-    tree_size_ = ids.size();
-    dirty_count_ = 0;
-  }
-
-  [[nodiscard]] std::size_t tree_size() const noexcept { return tree_size_; }
-  [[nodiscard]] std::size_t dirty_size() const noexcept { return dirty_count_; }
-  static constexpr std::size_t rebuild_floor = 256;
-
-  /// The ids whose current box, grown by margin, meets a query box (public for nvcc's lambdas).
-  template <class P>
-  static buffer<std::uint32_t, M> filter_exact(const P& policy, view<const instance_record> rec,
-                                               view<const aabb<float>> queries, float margin,
-                                               buffer<std::uint32_t, M> ids) {
-    buffer<std::uint32_t, M> out(policy, ids.size());
-    const std::size_t n = copy_if(policy, ids, out, [=] DISC_HD(std::uint32_t id) {
-      const aabb<float> b = inflate(rec[id].box, margin);
-      for (std::size_t q = 0; q < queries.size(); ++q)
-        if (intersects(b, queries[q])) return true;
-      return false;
+    const box_levels_ref r = ref(rec, queries, margin);
+    const std::size_t items = r.items();
+    buffer<std::uint32_t, M> offsets(policy, items + 1);
+    auto ov = offsets.view();
+    for_each_index(policy, items + 1, [=] DISC_HD(std::size_t t) {
+      std::uint32_t count = 0;
+      if (t < r.items()) r.visit(t, [&](std::uint32_t) { ++count; });
+      ov[t] = count;
     });
+    exclusive_scan(policy, offsets, offsets, std::uint32_t{0});
+    const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
+    buffer<std::uint32_t, M> hits(policy, total);
+    auto hv = hits.view();
+    for_each_index(policy, items, [=] DISC_HD(std::size_t t) {
+      std::uint32_t at = ov[t];
+      r.visit(t, [&](std::uint32_t id) { hv[at++] = id; });
+    });
+    sort(policy, hits);
+    hits.resize(policy, unique(policy, hits));
+    return hits;
+  }
+
+  /// Records that `ids` changed (or were created): they join the pending list, which is merged
+  /// into the trees once it outgrows `base`.
+  template <policy_for<M> P>
+  void update(const P& policy, view<const instance_record> rec, view<const std::uint32_t> ids) {
+    if (ids.empty()) return;
+    buffer<std::uint32_t, M> next(policy, pending_.size() + ids.size());
+    copy(policy, pending_.view(), next.view().first(pending_.size()));
+    copy(policy, ids, next.view().subview(pending_.size(), ids.size()));
+    sort(policy, next);
+    next.resize(policy, unique(policy, next));
+    pending_ = std::move(next);
+    if (pending_.size() > base) cascade(policy, rec);
+  }
+
+  /// Rebuilds from scratch over the alive instances of `rec`, in the first level that holds them.
+  template <policy_for<M> P>
+  void rebuild(const P& policy, view<const instance_record> rec) {
+    levels_.clear();
+    pending_ = buffer<std::uint32_t, M>(policy, 0);
+    buffer<std::uint32_t, M> all(policy, rec.size());
+    all.resize(policy, select_indices(policy, rec.size(), all,
+                                      [=] DISC_HD(std::uint32_t i) { return indexable(rec[i]); }));
+    if (all.size() <= base) {
+      pending_ = std::move(all);
+      return;
+    }
+    std::size_t k = 0;
+    while (capacity(k) < all.size())
+      ++k;
+    levels_.resize(k + 1);
+    build_level(policy, rec, levels_[k], std::move(all));
+  }
+
+  /// Ids held per level (stale entries included), then the pending list's size.
+  [[nodiscard]] std::vector<std::size_t> sizes() const {
+    std::vector<std::size_t> s;
+    for (const auto& l : levels_)
+      s.push_back(l.ids.size());
+    s.push_back(pending_.size());
+    return s;
+  }
+  static constexpr std::size_t capacity(std::size_t level) noexcept {
+    std::size_t c = base * fan;
+    for (std::size_t k = 0; k < level; ++k)
+      c *= fan;
+    return c;
+  }
+
+ private:
+  struct level {
+    lbvh<float, M> tree;
+    buffer<std::uint32_t, M> ids;  ///< leaf i of the tree is instance ids[i]
+  };
+
+  [[nodiscard]] box_levels_ref ref(view<const instance_record> rec, view<const aabb<float>> queries,
+                                   float margin) const {
+    box_levels_ref r;
+    for (std::size_t k = 0; k < levels_.size(); ++k) {
+      r.tree[k] = levels_[k].tree.ref();
+      r.ids[k] = levels_[k].ids.data();
+    }
+    r.levels = static_cast<std::uint32_t>(levels_.size());
+    r.pending = pending_.data();
+    r.pending_size = static_cast<std::uint32_t>(pending_.size());
+    r.rec = rec;
+    r.queries = queries;
+    r.margin = margin;
+    return r;
+  }
+
+  /// Moves the pending list up: through every level it overflows together with, into the first
+  /// one that holds the union.
+  template <class P>
+  void cascade(const P& policy, view<const instance_record> rec) {
+    buffer<std::uint32_t, M> carry = std::move(pending_);
+    pending_ = buffer<std::uint32_t, M>(policy, 0);
+    for (std::size_t k = 0;; ++k) {
+      require(k < std::size_t(max_box_levels), "disc::mapper", "broad phase: too many levels");
+      if (k == levels_.size()) levels_.emplace_back();
+      carry = alive_union(policy, rec, std::move(carry), levels_[k].ids.view());
+      if (carry.size() <= capacity(k)) {
+        build_level(policy, rec, levels_[k], std::move(carry));
+        return;
+      }
+      levels_[k] = level{};
+    }
+  }
+
+  /// The sorted, unique ids of a and b whose records are indexable.
+  template <class P>
+  static buffer<std::uint32_t, M> alive_union(const P& policy, view<const instance_record> rec,
+                                              buffer<std::uint32_t, M> a,
+                                              view<const std::uint32_t> b) {
+    buffer<std::uint32_t, M> all(policy, a.size() + b.size());
+    copy(policy, a.view(), all.view().first(a.size()));
+    copy(policy, b, all.view().subview(a.size(), b.size()));
+    sort(policy, all);
+    all.resize(policy, unique(policy, all));
+    buffer<std::uint32_t, M> out(policy, all.size());
+    const std::size_t n =
+        copy_if(policy, all, out, [=] DISC_HD(std::uint32_t id) { return indexable(rec[id]); });
     out.resize(policy, n);
     return out;
   }
 
- private:
-  lbvh<float, M> tree_;
-  buffer<std::uint32_t, M> tree_ids_;
-  buffer<std::uint32_t, M> dirty_;
-  std::size_t tree_size_ = 0, dirty_count_ = 0;
+  template <class P>
+  static void build_level(const P& policy, view<const instance_record> rec, level& l,
+                          buffer<std::uint32_t, M> ids) {
+    buffer<aabb<float>, M> boxes(policy, ids.size());
+    auto iv = ids.view();
+    auto bv = boxes.view();
+    for_each_index(policy, iv.size(), [=] DISC_HD(std::size_t i) { bv[i] = rec[iv[i]].box; });
+    l.tree.build(policy, boxes);
+    l.ids = std::move(ids);
+  }
+
+  std::vector<level> levels_;
+  buffer<std::uint32_t, M> pending_;
 };
 
 }  // namespace disc::detail

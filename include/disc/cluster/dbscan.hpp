@@ -68,13 +68,14 @@ void dbscan_label(const P& policy, view<const vec3f> points, view<const std::uin
   const std::size_t n = points.size();
   const double eps2 = double(eps) * double(eps);
   auto grid = build_grid(policy, points, seg, offsets.size() - 1, census, dbscan_cell_side(eps));
-  dbscan_core_flags(policy, grid.ref(), eps2, min_points, r.core.view());
+  buffer<std::uint8_t, M> sorted_core(policy, n);
+  dbscan_core_flags(policy, grid.ref(), eps2, min_points, r.core.view(), sorted_core.view());
   buffer<std::uint32_t, M> parent(policy, n);
-  dbscan_unite_cores(policy, grid.ref(), eps2, r.core, parent.view());
+  dbscan_unite_cores(policy, grid.ref(), eps2, sorted_core, parent.view());
   buffer<std::uint32_t, M> rank(policy, n + 1);
   dbscan_number(policy, parent, r.core, seg, offsets, rank.view(), r.cluster_offset.view(),
                 r.labels.view());
-  dbscan_borders(policy, grid.ref(), eps2, r.core, r.labels.view());
+  dbscan_borders(policy, grid.ref(), eps2, sorted_core, r.labels.view());
 }
 
 }  // namespace detail

@@ -11,11 +11,12 @@
 
 namespace disc::detail {
 
-/// core[order[j]] = 1 when sorted point j has at least min_points points within eps (itself
-/// included). Counting stops at min_points.
+/// core[order[j]] = sorted_core[j] = 1 when sorted point j has at least min_points points within
+/// eps (itself included). Counting stops at min_points. The sorted copy keeps the neighbour loops
+/// below reading flags in the order they visit points.
 template <class P>
 void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t min_points,
-                       view<std::uint8_t> core) {
+                       view<std::uint8_t> core, view<std::uint8_t> sorted_core) {
   for_each_index(policy, g.points.size(), [=] DISC_HD(std::size_t j) {
     const vec3f p = g.points[j];
     std::uint32_t count = 0;
@@ -26,26 +27,28 @@ void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t m
         count += within_eps(p, g.points[k], eps2) ? 1u : 0u;
       }
     }
-    core[g.order[j]] = count >= min_points ? 1 : 0;
+    const std::uint8_t is_core = count >= min_points ? 1 : 0;
+    core[g.order[j]] = is_core;
+    sorted_core[j] = is_core;
   });
 }
 
 /// Unites every core point with its core neighbours of smaller input index; afterwards
 /// parent[i] is the smallest input index of core point i's component (non-core: parent[i] = i).
 template <class P>
-void dbscan_unite_cores(const P& policy, grid_ref g, double eps2, view<const std::uint8_t> core,
-                        view<std::uint32_t> parent) {
+void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
+                        view<const std::uint8_t> sorted_core, view<std::uint32_t> parent) {
   sequence(policy, parent, std::uint32_t{0});
   for_each_index(policy, g.points.size(), [=] DISC_HD(std::size_t j) {
+    if (!sorted_core[j]) return;
     const std::uint32_t i = g.order[j];
-    if (!core[i]) return;
     const vec3f p = g.points[j];
     for (int c = 0; c < 9; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
       for (std::uint32_t k = b; k < e; ++k) {
         const std::uint32_t o = g.order[k];
-        if (o < i && core[o] && within_eps(p, g.points[k], eps2)) uf_unite(parent, i, o);
+        if (o < i && sorted_core[k] && within_eps(p, g.points[k], eps2)) uf_unite(parent, i, o);
       }
     }
   });
@@ -74,19 +77,20 @@ void dbscan_number(const P& policy, view<const std::uint32_t> parent, view<const
 
 /// A border point takes the smallest cluster id among the core points within eps of it.
 template <class P>
-void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::uint8_t> core,
+void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::uint8_t> sorted_core,
                     view<std::int32_t> labels) {
   for_each_index(policy, g.points.size(), [=] DISC_HD(std::size_t j) {
+    if (sorted_core[j]) return;
     const std::uint32_t i = g.order[j];
-    if (core[i]) return;
     const vec3f p = g.points[j];
     std::int32_t best = std::numeric_limits<std::int32_t>::max();
     for (int c = 0; c < 9; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
       for (std::uint32_t k = b; k < e; ++k) {
-        const std::uint32_t o = g.order[k];
-        if (core[o] && labels[o] < best && within_eps(p, g.points[k], eps2)) best = labels[o];
+        if (!sorted_core[k]) continue;
+        const std::int32_t l = labels[g.order[k]];
+        if (l < best && within_eps(p, g.points[k], eps2)) best = l;
       }
     }
     labels[i] = best == std::numeric_limits<std::int32_t>::max() ? -1 : best;

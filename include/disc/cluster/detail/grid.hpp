@@ -81,15 +81,20 @@ dbscan_census census_cells(const P& policy, view<const vec3f> points, double sid
       dbscan_census{}, plus{});
 }
 
+/// Sorted positions [begin, end) of a run of points.
+struct point_range {
+  std::uint32_t begin = 0, end = 0;
+};
+
 /// Kernel-side view of the grid. Sorted position j holds point order[j].
 struct grid_ref {
   view<const std::uint32_t> order;       ///< sorted position -> input index
   view<const vec3f> points;              ///< points in sorted order
-  view<const std::uint32_t> segment;     ///< segment per sorted position
-  view<const std::uint64_t> key;         ///< cell key bits per sorted position
+  view<const std::uint32_t> cell_of;     ///< cell per sorted position
   view<const std::uint32_t> cell_seg;    ///< per cell: segment
   view<const std::uint64_t> cell_key;    ///< per cell: key bits
   view<const std::uint32_t> cell_start;  ///< per cell: first sorted position; one extra entry
+  view<const point_range> columns;       ///< per cell: its 9 columns (see column)
 
   /// The first cell not less than (s, k).
   DISC_HD std::uint32_t lower(std::uint32_t s, std::uint64_t k) const {
@@ -105,19 +110,25 @@ struct grid_ref {
     return static_cast<std::uint32_t>(lo);
   }
 
-  /// The sorted positions [begin, end) of the cells (x+dx, y+dy, z-1..z+1) of sorted point j's
-  /// segment: consecutive keys, hence one contiguous range. Column c in [0, 9).
-  DISC_HD void column(std::size_t j, int c, std::uint32_t& begin, std::uint32_t& end) const {
-    const voxel_key k{key[j]};
+  /// The sorted positions of the cells (x+dx, y+dy, z-1..z+1) of cell `cell`'s segment, column
+  /// c in [0, 9): consecutive keys, hence one contiguous range, found by two binary searches.
+  DISC_HD point_range search_column(std::uint32_t cell, int c) const {
+    const voxel_key k{cell_key[cell]};
     const std::int64_t x = std::int64_t{k.x()} + c / 3 - 1, y = std::int64_t{k.y()} + c % 3 - 1;
-    begin = end = 0;
-    if (!voxel_key::in_range(x, y, 0)) return;
+    if (!voxel_key::in_range(x, y, 0)) return {};
     const std::int32_t z0 = k.z() > voxel_key::min_coordinate ? k.z() - 1 : k.z();
     const std::int32_t z1 = k.z() < voxel_key::max_coordinate ? k.z() + 1 : k.z();
     const auto xi = static_cast<std::int32_t>(x), yi = static_cast<std::int32_t>(y);
-    const std::uint32_t s = segment[j];
-    begin = cell_start[lower(s, voxel_key::pack(xi, yi, z0).bits)];
-    end = cell_start[lower(s, voxel_key::pack(xi, yi, z1).bits + 1)];
+    const std::uint32_t s = cell_seg[cell];
+    return {cell_start[lower(s, voxel_key::pack(xi, yi, z0).bits)],
+            cell_start[lower(s, voxel_key::pack(xi, yi, z1).bits + 1)]};
+  }
+
+  /// Column c of sorted point j's cell, searched once per cell when the grid was built.
+  DISC_HD void column(std::size_t j, int c, std::uint32_t& begin, std::uint32_t& end) const {
+    const point_range r = columns[std::size_t{cell_of[j]} * 9 + static_cast<std::size_t>(c)];
+    begin = r.begin;
+    end = r.end;
   }
 };
 
@@ -126,15 +137,15 @@ template <class M>
 struct sorted_grid {
   buffer<std::uint32_t, M> order;
   buffer<vec3f, M> points;
-  buffer<std::uint32_t, M> segment;
-  buffer<std::uint64_t, M> key;
+  buffer<std::uint32_t, M> cell_of;
   buffer<std::uint32_t, M> cell_seg;
   buffer<std::uint64_t, M> cell_key;
   buffer<std::uint32_t, M> cell_start;
+  buffer<point_range, M> columns;
 
   grid_ref ref() const {
-    return {order.view(),    points.view(),   segment.view(),   key.view(),
-            cell_seg.view(), cell_key.view(), cell_start.view()};
+    return {order.view(),    points.view(),     cell_of.view(), cell_seg.view(),
+            cell_key.view(), cell_start.view(), columns.view()};
   }
 };
 
@@ -182,21 +193,28 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
   sorted_grid<M> g{buffer<std::uint32_t, M>(policy, n),
                    buffer<vec3f, M>(policy, n),
                    buffer<std::uint32_t, M>(policy, n),
-                   buffer<std::uint64_t, M>(policy, n),
+                   {},
                    {},
                    {},
                    {}};
   sort_by_segment_and_cell<P, M>(policy, points, seg, n_segments, c, side, g.order.view());
   gather(policy, g.order, points, g.points);
-  gather(policy, g.order, seg, g.segment);
+  buffer<std::uint32_t, M> segment(policy, n);
+  buffer<std::uint64_t, M> key(policy, n);
+  gather(policy, g.order, seg, segment);
   auto sp = g.points.view();
-  auto sk = g.key.view();
-  auto ss = g.segment.view();
+  auto sk = key.view();
+  auto ss = segment.view();
+  auto head = g.cell_of.view();
   for_each_index(policy, n, [=] DISC_HD(std::size_t j) { sk[j] = dbscan_key(sp[j], side).bits; });
+  for_each_index(policy, n, [=] DISC_HD(std::size_t j) {
+    head[j] = (j == 0 || ss[j] != ss[j - 1] || sk[j] != sk[j - 1]) ? 1u : 0u;
+  });
   buffer<std::uint32_t, M> starts(policy, n + 1);
-  const std::size_t m = select_indices(
-      policy, n, starts.view().first(n),
-      [=] DISC_HD(std::uint32_t j) { return j == 0 || ss[j] != ss[j - 1] || sk[j] != sk[j - 1]; });
+  const std::size_t m = select_indices(policy, n, starts.view().first(n),
+                                       [=] DISC_HD(std::uint32_t j) { return head[j] != 0; });
+  inclusive_scan(policy, g.cell_of, g.cell_of);  // cell id + 1
+  for_each_index(policy, n, [=] DISC_HD(std::size_t j) { head[j] -= 1; });
   g.cell_start = buffer<std::uint32_t, M>(policy, m + 1);
   copy(policy, starts.view().first(m), g.cell_start.view().first(m));
   fill(policy, g.cell_start.view().subview(m, 1), static_cast<std::uint32_t>(n));
@@ -204,6 +222,12 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
   g.cell_key = buffer<std::uint64_t, M>(policy, m);
   gather(policy, g.cell_start.view().first(m), ss, g.cell_seg);
   gather(policy, g.cell_start.view().first(m), sk, g.cell_key);
+  g.columns = buffer<point_range, M>(policy, m * 9);
+  const grid_ref r = g.ref();
+  auto cols = g.columns.view();
+  for_each_index(policy, m * 9, [=] DISC_HD(std::size_t t) {
+    cols[t] = r.search_column(static_cast<std::uint32_t>(t / 9), static_cast<int>(t % 9));
+  });
   return g;
 }
 

@@ -95,21 +95,21 @@ buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_poin
   return ids;
 }
 
-/// Per sorted point j: 1 where a new (segment, voxel) run starts, and its contribution.
+/// Per sorted point j: its voxel, 1 where a new (segment, voxel) run starts, and its
+/// contribution.
 template <class P>
 void segment_voxel_heads(const P& policy, const segment_point_source& src,
-                         view<const std::uint32_t> ids, vec3f camera_centre,
+                         view<const std::uint32_t> ids, vec3f camera_centre, view<voxel_key> keys,
                          view<std::uint32_t> head, view<segment_voxel_sum> sums) {
   for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t j) {
+    voxel_key k;
+    voxel_of(src.points[ids[j]], src.voxel_size, k);
+    keys[j] = k;
+  });
+  for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t j) {
     const std::uint32_t i = ids[j];
-    voxel_key k, prev;
-    voxel_of(src.points[i], src.voxel_size, k);
-    bool first = j == 0;
-    if (!first) {
-      voxel_of(src.points[ids[j - 1]], src.voxel_size, prev);
-      first = prev != k || src.segment[ids[j - 1]] != src.segment[i];
-    }
-    head[j] = first ? 1u : 0u;
+    const voxel_key k = keys[j];
+    head[j] = (j == 0 || keys[j - 1] != k || src.segment[ids[j - 1]] != src.segment[i]) ? 1u : 0u;
     const vec3f p = src.points[i];
     sums[j] = {p - k.corner(src.voxel_size), src.normals.empty() ? vec3f{0, 0, 0} : src.normals[i],
                normalized_or_zero(p - camera_centre), 1u};
@@ -126,7 +126,9 @@ void finish_segment_voxels(const P& policy, const segment_point_source& src,
   const std::size_t m = ids.size();
   buffer<std::uint32_t, M> run(policy, m);
   buffer<segment_voxel_sum, M> contrib(policy, m);
-  segment_voxel_heads(policy, src, ids.view(), camera_centre, run.view(), contrib.view());
+  buffer<voxel_key, M> point_keys(policy, m);
+  segment_voxel_heads(policy, src, ids.view(), camera_centre, point_keys.view(), run.view(),
+                      contrib.view());
   inclusive_scan(policy, run, run);  // run id + 1
   buffer<std::uint32_t, M> run_ids(policy, m);
   buffer<segment_voxel_sum, M> sums(policy, m);
@@ -150,10 +152,10 @@ void finish_segment_voxels(const P& policy, const segment_point_source& src,
   auto nv = out.normals.view();
   auto dv = out.view_dirs.view();
   auto segv = voxel_segment.view();
+  auto pk = point_keys.view();
   for_each_index(policy, u, [=] DISC_HD(std::size_t r) {
     const std::uint32_t i = iv[fv[r]];
-    voxel_key k;
-    voxel_of(src.points[i], src.voxel_size, k);
+    const voxel_key k = pk[fv[r]];
     const segment_voxel_sum s = sv[r];
     kv[r] = k;
     cv[r] = s.count;

@@ -64,6 +64,32 @@ struct box_levels_ref {
   }
 };
 
+/// The sorted, unique ids of a and b whose records are indexable.
+template <class P, class M = memory_space_t<P>>
+buffer<std::uint32_t, M> indexable_union(const P& policy, view<const instance_record> rec,
+                                         buffer<std::uint32_t, M> a, view<const std::uint32_t> b) {
+  buffer<std::uint32_t, M> all(policy, a.size() + b.size());
+  copy(policy, a.view(), all.view().first(a.size()));
+  copy(policy, b, all.view().subview(a.size(), b.size()));
+  sort(policy, all);
+  all.resize(policy, unique(policy, all));
+  buffer<std::uint32_t, M> out(policy, all.size());
+  const std::size_t n =
+      copy_if(policy, all, out, [=] DISC_HD(std::uint32_t id) { return indexable(rec[id]); });
+  out.resize(policy, n);
+  return out;
+}
+
+/// The current boxes of `ids`.
+template <class P, class M = memory_space_t<P>>
+buffer<aabb<float>, M> boxes_of(const P& policy, view<const instance_record> rec,
+                                view<const std::uint32_t> ids) {
+  buffer<aabb<float>, M> boxes(policy, ids.size());
+  auto bv = boxes.view();
+  for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t i) { bv[i] = rec[ids[i]].box; });
+  return boxes;
+}
+
 template <memory_space M>
 class box_index {
  public:
@@ -179,7 +205,7 @@ class box_index {
     for (std::size_t k = 0;; ++k) {
       require(k < std::size_t(max_box_levels), "disc::mapper", "broad phase: too many levels");
       if (k == levels_.size()) levels_.emplace_back();
-      carry = alive_union(policy, rec, std::move(carry), levels_[k].ids.view());
+      carry = indexable_union(policy, rec, std::move(carry), levels_[k].ids.view());
       if (carry.size() <= capacity(k)) {
         build_level(policy, rec, levels_[k], std::move(carry));
         return;
@@ -188,31 +214,10 @@ class box_index {
     }
   }
 
-  /// The sorted, unique ids of a and b whose records are indexable.
-  template <class P>
-  static buffer<std::uint32_t, M> alive_union(const P& policy, view<const instance_record> rec,
-                                              buffer<std::uint32_t, M> a,
-                                              view<const std::uint32_t> b) {
-    buffer<std::uint32_t, M> all(policy, a.size() + b.size());
-    copy(policy, a.view(), all.view().first(a.size()));
-    copy(policy, b, all.view().subview(a.size(), b.size()));
-    sort(policy, all);
-    all.resize(policy, unique(policy, all));
-    buffer<std::uint32_t, M> out(policy, all.size());
-    const std::size_t n =
-        copy_if(policy, all, out, [=] DISC_HD(std::uint32_t id) { return indexable(rec[id]); });
-    out.resize(policy, n);
-    return out;
-  }
-
   template <class P>
   static void build_level(const P& policy, view<const instance_record> rec, level& l,
                           buffer<std::uint32_t, M> ids) {
-    buffer<aabb<float>, M> boxes(policy, ids.size());
-    auto iv = ids.view();
-    auto bv = boxes.view();
-    for_each_index(policy, iv.size(), [=] DISC_HD(std::size_t i) { bv[i] = rec[iv[i]].box; });
-    l.tree.build(policy, boxes);
+    l.tree.build(policy, boxes_of(policy, rec, ids.view()));
     l.ids = std::move(ids);
   }
 

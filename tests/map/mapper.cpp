@@ -73,6 +73,8 @@ TEMPLATE_TEST_CASE("an object split into two masks, then seen whole, merges", "[
   auto split = make_frame(
       policy, boxes, poses[0], dino, clip, 2, [](int, int u, int) { return u < W / 2 ? 1 : 2; }, 7);
   auto st = m.integrate(split.input());
+  const std::string first = describe(st);
+  CAPTURE(first);
   REQUIRE(st.segments_used == 2);
   REQUIRE(st.new_instances + st.associated <= 2);
   const std::size_t after_split = st.instances;
@@ -80,6 +82,8 @@ TEMPLATE_TEST_CASE("an object split into two masks, then seen whole, merges", "[
   auto whole = make_frame(
       policy, boxes, poses[1], dino, clip, 1, [](int, int, int) { return 1; }, 8);
   st = m.integrate(whole.input());
+  const std::string second = describe(st);
+  CAPTURE(second);
   REQUIRE(st.instances == 1);
   REQUIRE(st.merged == after_split - 1);
   // Every id ever given resolves to the survivor.
@@ -261,20 +265,26 @@ TEST_CASE("host and cuda mappers build the same instances", "[map][cuda]") {
                                       {{-0.3f, -0.2f, 0.0f}, {0.3f, 0.2f, 0.4f}, 2},
                                       {{0.35f, -0.2f, 0.0f}, {0.9f, 0.2f, 0.4f}, 3}};
   const feature_model dino(41, 3), clip(42, 3);
+  std::string log;
   auto run = [&](const auto& policy) {
     using P = std::decay_t<decltype(policy)>;
     disc::mapper<P> m(policy, small_config(), channels, channels);
+    log += disc::is_cuda_policy_v<P> ? "\ncuda:" : "\nhost:";
     for (int k = 0; k < 4; ++k) {
       const auto pose = look_at({0.5f * static_cast<float>(k) - 0.7f, -2.0f, 0.9f}, {0, 0, 0.2f});
       const auto f = make_frame(
           policy, boxes, pose, dino, clip, 3,
           [](int id, int u, int) { return u < W / 2 ? id : (id % 3) + 1; },
           80 + static_cast<std::uint64_t>(k));
-      m.integrate(f.input());
+      log += "\n  " + describe(m.integrate(f.input()));
     }
     m.finalize();
     return voxel_sets(policy, m);
   };
-  REQUIRE(run(disc::host{}) == run(disc::cuda{}));
+  const auto on_host = run(disc::host{});
+  const auto on_cuda = run(disc::cuda{});
+  CAPTURE(log);
+  REQUIRE(on_host.size() == on_cuda.size());
+  REQUIRE(on_host == on_cuda);
 }
 #endif

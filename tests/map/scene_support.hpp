@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace map_scene_test {
@@ -170,6 +171,16 @@ frame_data<P> make_frame(const P& policy, const std::vector<box_object>& boxes,
 }
 
 /// A mapper config for these small scenes: 2 cm voxels, no observation filter.
+/// A frame's counters in one line, for failure messages.
+inline std::string describe(const disc::frame_stats& st) {
+  return "masks " + std::to_string(st.masks) + " kept " + std::to_string(st.segments_kept)
+         + " used " + std::to_string(st.segments_used) + " active " + std::to_string(st.active)
+         + " pairs " + std::to_string(st.overlapping_pairs) + " unions " + std::to_string(st.unions)
+         + " associated " + std::to_string(st.associated) + " new "
+         + std::to_string(st.new_instances) + " merged " + std::to_string(st.merged) + " instances "
+         + std::to_string(st.instances) + " voxels " + std::to_string(st.voxels);
+}
+
 inline disc::mapper_config small_config() {
   disc::mapper_config c;
   c.frontend.voxel_size = 0.02f;

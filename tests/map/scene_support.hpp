@@ -49,6 +49,12 @@ struct rendering {
   std::vector<int> object;
 };
 
+/// Every box is rendered shifted by this much. Faces at round coordinates would lie exactly on
+/// voxel boundaries, where a point's voxel depends on the last bit of its back-projection, which
+/// FMA contraction on the GPU (and not on the host) changes: the H100 run of 2026-12-13 lost
+/// face voxels between views that way. Real surfaces are not aligned to the voxel grid.
+constexpr float scene_shift[3] = {0.0043f, 0.0061f, 0.0037f};
+
 inline rendering render(const std::vector<box_object>& boxes, const Eigen::Matrix4f& pose) {
   rendering r{std::vector<float>(W * H, 0.0f), std::vector<int>(W * H, 0)};
   const auto cam = camera();
@@ -61,7 +67,10 @@ inline rendering render(const std::vector<box_object>& boxes, const Eigen::Matri
       int who = 0;
       for (const auto& b : boxes) {
         float t0 = 0, t1 = best;
-        const float lo[3] = {b.lo.x, b.lo.y, b.lo.z}, hi[3] = {b.hi.x, b.hi.y, b.hi.z};
+        const float lo[3] = {b.lo.x + scene_shift[0], b.lo.y + scene_shift[1],
+                             b.lo.z + scene_shift[2]};
+        const float hi[3] = {b.hi.x + scene_shift[0], b.hi.y + scene_shift[1],
+                             b.hi.z + scene_shift[2]};
         bool hit = true;
         for (int a = 0; a < 3 && hit; ++a) {
           const float inv = 1.0f / d[a];

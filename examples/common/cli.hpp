@@ -1,6 +1,9 @@
 // Command-line plumbing shared by the example programs: number parsing, usage errors, timing and
-// the exit-status convention (0 done, 1 disc::error or other failure, 2 bad usage).
+// the exit-status convention (0 done, 1 disc::error or other failure, 2 bad usage; a tool whose
+// disc::errors all come from its inputs, like disc_eval, reports them with 2 too).
 #pragma once
+
+#include <disc/core/error.hpp>
 
 #include <charconv>
 #include <chrono>
@@ -28,12 +31,13 @@ T parse(std::string_view text, std::string_view flag) {
   return value;
 }
 
-/// Comma-separated floats for `flag`.
-inline std::vector<float> parse_list(std::string_view text, std::string_view flag) {
-  std::vector<float> values;
+/// Comma-separated numbers (floats unless T says otherwise) for `flag`.
+template <class T = float>
+std::vector<T> parse_list(std::string_view text, std::string_view flag) {
+  std::vector<T> values;
   for (std::size_t start = 0;;) {
     const std::size_t comma = text.find(',', start);
-    values.push_back(parse<float>(text.substr(start, comma - start), flag));
+    values.push_back(parse<T>(text.substr(start, comma - start), flag));
     if (comma == std::string_view::npos) return values;
     start = comma + 1;
   }
@@ -63,14 +67,18 @@ inline double ms_since(std::chrono::steady_clock::time_point start) {
       .count();
 }
 
-/// Runs `body()` and maps its outcome to the exit status, printing errors to stderr.
+/// Runs `body()` and maps its outcome to the exit status, printing errors to stderr: usage
+/// errors 2, disc::error `disc_error_status`, anything else 1.
 template <class F>
-int run_main(const char* program, const char* usage, F&& body) {
+int run_main(const char* program, const char* usage, F&& body, int disc_error_status = 1) {
   try {
     return body();
   } catch (const usage_error& e) {
     std::cerr << program << ": " << e.what << "\n" << usage;
     return 2;
+  } catch (const disc::error& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return disc_error_status;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
     return 1;

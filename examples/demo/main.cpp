@@ -14,9 +14,10 @@
 #include <disc/map/serialize.hpp>
 #include <disc/sim.hpp>
 
+#include "common/backend.hpp"
 #include "common/cli.hpp"
+#include "common/progress.hpp"
 #include "demo/options.hpp"
-#include "demo/progress.hpp"
 #include "demo/quality.hpp"
 #include "demo/truth.hpp"
 
@@ -29,7 +30,10 @@
 
 namespace disc_demo {
 
+using disc_examples::device_memory_peak;
+using disc_examples::host_peak_mib;
 using disc_examples::ms_since;
+using disc_examples::progress_bar;
 using clock_type = std::chrono::steady_clock;
 
 /// The sensor's valid range: the noise model's, applied to the clean depth too, so the mapper
@@ -359,26 +363,6 @@ int run(const P& policy, const options& o, const std::string& backend) {
   return 0;
 }
 
-/// The backend `auto` means here: cuda in a CUDA build with a visible device, else host.
-inline std::string resolve_backend(const std::string& asked) {
-  if (asked == "cuda" && !DISC_HAS_CUDA)
-    throw disc::error("disc_demo", "--backend cuda needs a CUDA build (this one is host-only)");
-#if DISC_HAS_CUDA
-  int devices = 0;
-  const cudaError_t status = cudaGetDeviceCount(&devices);
-  const bool usable = status == cudaSuccess && devices > 0;
-  if (!usable) cudaGetLastError();  // clear the "no device" error for later calls
-  // disc::cuda{} would otherwise reach a noexcept default resource that cannot start.
-  if (asked == "cuda" && !usable)
-    throw disc::error("disc_demo",
-                      std::string("--backend cuda: no usable CUDA device (")
-                          + (status == cudaSuccess ? "none found" : cudaGetErrorString(status))
-                          + ")");
-  if (asked == "auto") return usable ? "cuda" : "host";
-#endif
-  return asked == "auto" ? "host" : asked;
-}
-
 inline int main_body(int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
     if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
@@ -386,17 +370,13 @@ inline int main_body(int argc, char** argv) {
       return 0;
     }
   options o = parse_args(argc, argv);
-  const std::string backend = resolve_backend(o.backend);
+  const std::string backend = disc_examples::resolve_backend("disc_demo", o.backend);
   const bool host = backend == "host";
   o.host_defaults = host && (!o.frames_given || o.stride == 0);
   if (host && !o.frames_given) o.frames = host_default_frames;
   if (o.stride == 0) o.stride = host ? host_default_stride : 1;
-  if (backend == "cuda") {
-#if DISC_HAS_CUDA
-    return run(disc::cuda{}, o, backend);
-#endif
-  }
-  return run(disc::host{}, o, backend);
+  return disc_examples::with_policy(backend,
+                                    [&](const auto& policy) { return run(policy, o, backend); });
 }
 
 }  // namespace disc_demo

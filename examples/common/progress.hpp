@@ -1,4 +1,4 @@
-// disc_demo's progress bar (stderr) and memory readings (host peak RSS, CUDA device memory).
+// The examples' progress bar (stderr) and memory readings (host peak RSS, CUDA device memory).
 #pragma once
 
 #include <disc/core/config.hpp>
@@ -16,7 +16,7 @@
 #include <cuda_runtime.h>
 #endif
 
-namespace disc_demo {
+namespace disc_examples {
 
 /// The process's peak resident set (VmHWM) in MiB, or -1 where /proc is unavailable.
 inline double host_peak_mib() {
@@ -47,6 +47,7 @@ class progress_bar {
  public:
   explicit progress_bar(std::size_t total) : total_(total), tty_(isatty(STDERR_FILENO) != 0) {}
 
+  /// Redraws with `done` of the frames finished and the map's current instance count.
   void update(std::size_t done, std::size_t instances) {
     const auto now = std::chrono::steady_clock::now();
     const double elapsed = std::chrono::duration<double>(now - start_).count();
@@ -75,4 +76,4 @@ class progress_bar {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), drawn_{};
 };
 
-}  // namespace disc_demo
+}  // namespace disc_examples

@@ -52,3 +52,30 @@ foreach(mode IN ITEMS package subdirectory)
             -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
   set_tests_properties(consumer_${mode} PROPERTIES LABELS "host;package")
 endforeach()
+
+# The command-line tools (examples/eval, examples/replay) run as a user runs them, on files the
+# tests write and on the real frames in ../shared/data; host only (g++), whichever compiler built
+# the tools.
+if(DISC_BUILD_EXAMPLES)
+  file(GLOB tools_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
+  find_program(DISC_PYTHON3 python3)
+  set(export_script ${PROJECT_SOURCE_DIR}/examples/python/export_inference.py)
+  add_executable(disc_test_tools ${tools_sources})
+  target_link_libraries(disc_test_tools PRIVATE disc::disc disc::stb disc_catch_main disc_warnings)
+  target_compile_definitions(disc_test_tools PRIVATE
+    DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}" DISC_EVAL_EXE="$<TARGET_FILE:disc_eval>"
+    DISC_REPLAY_EXE="$<TARGET_FILE:disc_replay>" DISC_PYTHON3="${DISC_PYTHON3}"
+    DISC_EXPORT_SCRIPT="${export_script}")
+  add_dependencies(disc_test_tools disc_eval disc_replay)
+  add_test(NAME tools COMMAND disc_test_tools)
+  set_tests_properties(tools PROPERTIES LABELS host)
+  # The Python exporter's fake mode needs only python3's standard library; without python3 the
+  # test reports itself skipped.
+  if(DISC_PYTHON3)
+    add_test(NAME tools_inference_fake COMMAND disc_test_tools "[fake]")
+  else()
+    add_test(NAME tools_inference_fake COMMAND ${CMAKE_COMMAND} -E echo "SKIPPED: no python3")
+    set_tests_properties(tools_inference_fake PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED")
+  endif()
+  set_tests_properties(tools_inference_fake PROPERTIES LABELS host)
+endif()

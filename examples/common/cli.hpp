@@ -77,7 +77,7 @@ int run_main(const char* program, const char* usage, F&& body, int disc_error_st
     std::cerr << program << ": " << e.what << "\n" << usage;
     return 2;
   } catch (const disc::error& e) {
-    std::cerr << program << ": " << e.what() << "\n";
+    std::cerr << e.what() << "\n";  // it names the call (or tool) and the file
     return disc_error_status;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";

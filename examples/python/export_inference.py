@@ -92,8 +92,8 @@ def _write_atomically(path, payload):
 
 def write_npy(path, arr):
     """NPY version 1.0, C order; the header is padded so the data starts at a multiple of 64."""
-    shape = "(" + "".join("%d," % d for d in arr.shape) + ")" if len(arr.shape) == 1 else \
-        "(" + ", ".join(str(d) for d in arr.shape) + ")"
+    dims = ", ".join(str(d) for d in arr.shape)
+    shape = "(%s,)" % dims if len(arr.shape) == 1 else "(%s)" % dims
     header = "{'descr': '%s', 'fortran_order': False, 'shape': %s, }" % (arr.descr, shape)
     pad = 64 - (10 + len(header) + 1) % 64
     header = (header + " " * (pad % 64) + "\n").encode("latin1")

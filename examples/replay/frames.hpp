@@ -31,17 +31,29 @@ struct replay_frame {
   std::uint32_t clip_rows = 1, clip_cols = 1, clip_channels = constant_channels;
 
   [[nodiscard]] disc::frame_input<float> input() const {
-    const auto h = static_cast<std::uint32_t>(camera.height);
-    const auto w = static_cast<std::uint32_t>(camera.width);
     disc::frame_input<float> f;
     f.camera = camera;
     f.depth = disc::depth_view::metres(depth, camera.width, camera.height);
     f.camera_to_world = pose;
     f.masks = disc::frame_masks::from_labels(labels, masks, camera.width, camera.height,
                                              disc::view<const float>(confidences.view()));
-    f.dino = {dino, {}, dino_rows, dino_cols, dino_channels, h, w};
-    f.clip = {clip, clip_global, clip_rows, clip_cols, clip_channels, h, w};
+    f.dino = grid(dino, {}, dino_rows, dino_cols, dino_channels);
+    f.clip = grid(clip, clip_global, clip_rows, clip_cols, clip_channels);
     return f;
+  }
+
+ private:
+  /// A grid over the camera's image.
+  [[nodiscard]] disc::patch_grid<float> grid(disc::view<const float> features,
+                                             disc::view<const float> global, std::uint32_t rows,
+                                             std::uint32_t cols, std::uint32_t channels) const {
+    return {features,
+            global,
+            rows,
+            cols,
+            channels,
+            static_cast<std::uint32_t>(camera.height),
+            static_cast<std::uint32_t>(camera.width)};
   }
 };
 

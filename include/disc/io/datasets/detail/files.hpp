@@ -106,7 +106,11 @@ inline pinhole_camera read_intrinsic_matrix(std::string_view where,
 /// for Replica's flat cam_params.json; not a JSON parser.
 inline std::optional<double> json_number(const source& src, std::string_view text,
                                          std::string_view key) {
-  const std::string quoted = "\"" + std::string(key) + "\"";
+  // Built piecewise: g++ 12's -Wrestrict misfires on "\"" + std::string(...) once inlined (GCC
+  // bug 105329), which breaks -Werror builds such as nvcc's host pass of disc_replay.
+  std::string quoted(1, '"');
+  quoted += key;
+  quoted += '"';
   std::size_t at = text.find(quoted);
   if (at == std::string_view::npos) return std::nullopt;
   at += quoted.size();

@@ -178,8 +178,8 @@ TEMPLATE_TEST_CASE("save and load round-trip exactly; corrupt files are rejected
   magic[0] = 'X';
   rejected(magic, "bad magic");
   auto version = bytes;
-  version[8] = 2;
-  rejected(version, "format version 2 is not supported");
+  version[8] = 3;
+  rejected(version, "format version 3 is not supported");
   disc_test::require_disc_error(
       [&] { (void)disc::load_map(policy, temp_file("does_not_exist.discmap")); }, "cannot open");
   // A save that cannot write leaves the old file as it was.

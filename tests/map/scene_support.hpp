@@ -179,7 +179,6 @@ frame_data<P> make_frame(const P& policy, const std::vector<box_object>& boxes,
           pose};
 }
 
-/// A mapper config for these small scenes: 2 cm voxels, no observation filter.
 /// A frame's counters in one line, for failure messages.
 inline std::string describe(const disc::frame_stats& st) {
   return "masks " + std::to_string(st.masks) + " kept " + std::to_string(st.segments_kept)
@@ -190,6 +189,7 @@ inline std::string describe(const disc::frame_stats& st) {
          + std::to_string(st.instances) + " voxels " + std::to_string(st.voxels);
 }
 
+/// A mapper config for these small scenes: 2 cm voxels, no observation filter.
 inline disc::mapper_config small_config() {
   disc::mapper_config c;
   c.frontend.voxel_size = 0.02f;

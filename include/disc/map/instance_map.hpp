@@ -54,6 +54,7 @@ class instance_map {
         heap_(policy, 0),
         dino_(policy, dino_channels),
         clip_(policy, clip_channels),
+        colour_(policy, 3),
         voxel_size_(voxel_size) {
     require(std::isfinite(voxel_size) && voxel_size > 0, "disc::instance_map",
             "voxel size must be positive and finite, got " + std::to_string(voxel_size));
@@ -81,6 +82,9 @@ class instance_map {
   [[nodiscard]] const feature_bank<M>& dino() const noexcept { return dino_; }
   /// CLIP features with their view quality, one row per id.
   [[nodiscard]] const feature_bank<M>& clip() const noexcept { return clip_; }
+  /// Mean observed colour (RGB in [0, 1]) per id, weighted by mask pixels; weight 0 for an
+  /// instance never seen in a frame with a colour image.
+  [[nodiscard]] const feature_bank<M>& colour() const noexcept { return colour_; }
 
   /// The record of `id` (host copy). Throws disc::error for id >= size().
   template <policy_for<M> P>
@@ -138,6 +142,7 @@ class instance_map {
   view<voxel_key> heap_storage() noexcept { return heap_.view(); }
   feature_bank<M>& dino_storage() noexcept { return dino_; }
   feature_bank<M>& clip_storage() noexcept { return clip_; }
+  feature_bank<M>& colour_storage() noexcept { return colour_; }
   /// Commits counters after a kernel wrote records [0, new_size) and heap [0, new_heap_used).
   void commit(std::size_t new_size, std::size_t new_heap_used, std::size_t alive,
               std::size_t live_voxels) noexcept {
@@ -189,7 +194,7 @@ class instance_map {
 
   buffer<instance_record, M> records_;
   buffer<voxel_key, M> heap_;
-  feature_bank<M> dino_, clip_;
+  feature_bank<M> dino_, clip_, colour_;
   float voxel_size_ = 0;
   std::size_t size_ = 0, alive_ = 0, heap_used_ = 0, live_voxels_ = 0;
 };

@@ -146,6 +146,7 @@ class mapper {
     const auto cv = detail::gather_component_voxels(policy_, nv, plan, map_.voxel_size());
     map_.dino_storage().reserve(policy_, map_.size() + plan.new_instances);
     map_.clip_storage().reserve(policy_, map_.size() + plan.new_instances);
+    map_.colour_storage().reserve(policy_, map_.size() + plan.new_instances);
     st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);
     detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
     st.associated = detail::count_associated(policy_, nv, plan, map_.size() - plan.new_instances);

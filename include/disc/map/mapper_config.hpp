@@ -72,7 +72,7 @@ inline void validate(const mapper_config& c) {
 
 /// One RGB-D frame with the caller's model outputs, as views in the policy's memory: depth,
 /// camera, camera-to-world pose, masks (+ confidences), a DINO patch grid and a CLIP patch grid
-/// with its global embedding, both covering the camera's image.
+/// with its global embedding, both covering the camera's image; optionally the colour image.
 template <feature_scalar T = float>
 struct frame_input {
   pinhole_camera camera;
@@ -81,6 +81,8 @@ struct frame_input {
   frame_masks masks;
   patch_grid<T> dino;
   patch_grid<T> clip;
+  /// RGB bytes, row-major, width * height * 3, or empty: the instances' colours stay unchanged.
+  view<const std::uint8_t> colour{};
 };
 
 /// Milliseconds per stage of one integrate (0 when config.time_stages is off).

@@ -1,11 +1,12 @@
 // Saving and loading an instance map in disc's versioned binary format, and PLY export of its
 // voxels coloured by instance, label or score.
 //
-// Format (little-endian; docs/api/map.md): "DISCMAP\0", u32 version (1), u32 byte-order mark
+// Format (little-endian; docs/api/map.md): "DISCMAP\0", u32 version (2), u32 byte-order mark
 // 0x01020304, f32 voxel size, u32 DINO and CLIP channels, u64 ids, u64 voxels, u64 frames; then
 // the records (instance_record, 52 bytes each, voxel ranges rewritten for a compact heap), the
-// voxel keys (u64 each), and per bank (DINO, then CLIP) features f32 ids x C, quality f32,
-// weight f32 and count u32 per id; last a u64 FNV-1a hash of every byte before it. A file is
+// voxel keys (u64 each), and per bank (DINO, CLIP, then colour with C = 3; version 1 files end
+// after CLIP and load with no colour) features f32 ids x C, quality f32, weight f32 and count u32
+// per id; last a u64 FNV-1a hash of every byte before it. A file is
 // read whole and checked (sizes, hash, record ranges) before anything is built, so a truncated
 // or corrupt file is rejected, never half-loaded. save writes a temporary file and renames it
 // over the target, so an interrupted save leaves the previous file intact.
@@ -29,7 +30,7 @@
 
 namespace disc {
 
-inline constexpr std::uint32_t map_format_version = 1;
+inline constexpr std::uint32_t map_format_version = 2;
 
 namespace detail {
 
@@ -141,6 +142,7 @@ void save_map(const P& policy, const instance_map<M>& map, std::uint32_t frames,
   w.put(keys);
   detail::put_bank(policy, w, map.dino());
   detail::put_bank(policy, w, map.clip());
+  detail::put_bank(policy, w, map.colour());
   w.put(detail::fnv1a(w.bytes, w.bytes.size()));
   io::detail::write_atomically(file, where, [&](std::ofstream& out) {
     out.write(w.bytes.data(), static_cast<std::streamsize>(w.bytes.size()));
@@ -170,9 +172,9 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
   std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
   detail::byte_reader r{bytes, 8, name};
   const auto version = r.get<std::uint32_t>();
-  require(version == map_format_version, where,
+  require(version == 1 || version == map_format_version, where,
           name + ": format version " + std::to_string(version) + " is not supported (this disc "
-              "reads version " + std::to_string(map_format_version) + ")");
+              "reads versions 1 and " + std::to_string(map_format_version) + ")");
   require(r.get<std::uint32_t>() == 0x01020304u, where, name + ": written with another byte order");
   require(detail::fnv1a(bytes, bytes.size() - 8) == stored, where,
           name + ": checksum mismatch (the file is corrupt or truncated)");
@@ -198,6 +200,12 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
                     static_cast<std::uint32_t>(frames)};
   out.map.dino_storage() = detail::get_bank<P, M>(policy, r, n, dc);
   out.map.clip_storage() = detail::get_bank<P, M>(policy, r, n, cc);
+  if (version >= 2) {
+    out.map.colour_storage() = detail::get_bank<P, M>(policy, r, n, 3);
+  } else {  // no colour observed: black with weight 0
+    out.map.colour_storage().append(policy, to_buffer(policy, std::vector<float>(n * 3, 0.0f)),
+                                    to_buffer(policy, std::vector<float>(n, 0.0f)));
+  }
   require(r.pos + 8 == bytes.size(), where, name + ": trailing bytes after the banks");
   out.map.reserve_more(policy, n, v);
   copy(policy, to_buffer(policy, rec), out.map.records_storage().first(n));
@@ -215,7 +223,8 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
 enum class map_colouring {
   instance,  ///< a random colour per instance id (a fixed hash, so runs agree)
   label,     ///< a colour per class index (labels: one per id)
-  score      ///< blue (low) to red (high) over [min, max] of the alive ids' scores
+  score,     ///< blue (low) to red (high) over [min, max] of the alive ids' scores
+  observed   ///< the instance's mean observed colour (black where no colour was seen)
 };
 
 namespace detail {
@@ -241,11 +250,13 @@ void export_map_ply(const P& policy, const instance_map<M>& map, const std::file
                     map_colouring mode = map_colouring::instance,
                     std::span<const float> values = {}) {
   constexpr const char* where = "disc::export_map_ply";
-  require(mode == map_colouring::instance || values.size() == map.size(), where,
+  const bool needs_values = mode == map_colouring::label || mode == map_colouring::score;
+  require(!needs_values || values.size() == map.size(), where,
           "values has " + std::to_string(values.size()) + " entries for "
               + std::to_string(map.size()) + " ids");
   const auto rec = to_host(policy, map.records());
   const auto heap = to_host(policy, map.heap());
+  const auto observed = to_host(policy, map.colour().features());
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
   for (std::size_t i = 0; i < rec.size(); ++i)
     if (rec[i].alive && mode == map_colouring::score && std::isfinite(values[i])) {
@@ -265,6 +276,9 @@ void export_map_ply(const P& policy, const instance_map<M>& map, const std::file
       const float t = hi > lo && std::isfinite(values[i]) ? (values[i] - lo) / (hi - lo) : 0.0f;
       c = {static_cast<std::uint32_t>(255 * t), 0, static_cast<std::uint32_t>(255 * (1 - t))};
     }
+    if (mode == map_colouring::observed)
+      for (std::size_t k = 0; k < 3; ++k)
+        c[k] = static_cast<std::uint32_t>(std::lround(255.0f * observed[std::size_t{i} * 3 + k]));
     for (std::uint32_t k = 0; k < rec[i].voxel_count; ++k) {
       pts.push_back(heap[rec[i].voxel_begin + k].centre(s));
       inst.push_back(static_cast<std::int32_t>(i));

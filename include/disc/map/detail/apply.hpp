@@ -5,6 +5,8 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/features/feature_bank.hpp>
+#include <disc/features/fusion.hpp>
 #include <disc/map/detail/associate.hpp>
 #include <disc/map/instance_map.hpp>
 
@@ -176,25 +178,63 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
   return merged;
 }
 
-/// The frame's segment features: rows per segment node (DINO descriptor, CLIP feature) and the
-/// CLIP view quality.
+/// The frame's segment features: rows per segment node (DINO descriptor, CLIP feature, mean
+/// colour), the CLIP view quality and the colour's pixel weight.
 struct segment_features {
-  view<const float> dino;     ///< segment nodes x dino channels
-  view<const float> clip;     ///< segment nodes x clip channels
-  view<const float> quality;  ///< per segment node
+  view<const float> dino;           ///< segment nodes x dino channels
+  view<const float> clip;           ///< segment nodes x clip channels
+  view<const float> quality;        ///< per segment node
+  view<const float> colour;         ///< segment nodes x 3, or empty
+  view<const float> colour_weight;  ///< per segment node (0: no colour), or empty
 };
 
-/// Appends the new instances' first observations, fuses the other segments into their
-/// survivors and merges absorbed instances, in both banks.
-template <class P, class M, class DinoRule, class ClipRule>
-void apply_features(const P& policy, instance_map<M>& map, const node_voxels& nv,
-                    const frame_plan<M>& plan, const segment_features& sf, DinoRule dino_rule,
-                    ClipRule clip_rule) {
+/// Which nodes a plan feeds to the banks: segments founding new instances, segments joining an
+/// instance (with their survivors), and instances merged away (with theirs).
+template <memory_space M>
+struct bank_updates {
+  view<const std::uint32_t> new_roots;
+  buffer<std::uint32_t, M> fused, fused_into, merged, merged_into;
+};
+
+template <class P, class M>
+bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
+                                  const frame_plan<M>& plan) {
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
   auto nr = plan.new_roots.view();
-  auto rows_of = [&](view<const std::uint32_t> nodes, view<const float> rows, std::size_t c) {
+  bank_updates<M> u{nr, {}, {}, {}, {}};
+  buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
+  // Segments that joined an existing instance or a new one they do not found.
+  const std::size_t nf =
+      select_indices(policy, plan.nodes.size(), pick, [=] DISC_HD(std::uint32_t j) {
+        const std::uint32_t n = cn[j];
+        return n >= a && !(lower_index(nr, n) < nr.size() && nr[lower_index(nr, n)] == n);
+      });
+  u.fused = buffer<std::uint32_t, M>(policy, nf);
+  u.fused_into = buffer<std::uint32_t, M>(policy, nf);
+  gather(policy, pick.view().first(nf), plan.nodes, u.fused);
+  gather(policy, pick.view().first(nf), plan.survivor, u.fused_into);
+  const auto active = nv.active;
+  const std::size_t nm =
+      select_indices(policy, plan.nodes.size(), pick,
+                     [=] DISC_HD(std::uint32_t j) { return cn[j] < a && active[cn[j]] != sv[j]; });
+  u.merged = buffer<std::uint32_t, M>(policy, nm);
+  u.merged_into = buffer<std::uint32_t, M>(policy, nm);
+  auto mv = pick.view().first(nm);
+  auto so = u.merged.view();
+  for_each_index(policy, nm, [=] DISC_HD(std::size_t i) { so[i] = active[cn[mv[i]]]; });
+  gather(policy, mv, plan.survivor, u.merged_into);
+  return u;
+}
+
+/// Applies the plan to one bank: per segment node its row of `rows` (c per node) and weight of
+/// `quality`, both indexed from the first segment node `a`.
+template <class P, class M, class Rule>
+void update_bank(const P& policy, feature_bank<M>& bank, Rule rule, const bank_updates<M>& u,
+                 std::uint32_t a, view<const float> rows, view<const float> quality) {
+  const std::size_t c = bank.channels();
+  auto rows_of = [&](view<const std::uint32_t> nodes) {
     buffer<float, M> out(policy, nodes.size() * c);
     auto ov = out.view();
     for_each_index(policy, nodes.size() * c, [=] DISC_HD(std::size_t i) {
@@ -205,46 +245,28 @@ void apply_features(const P& policy, instance_map<M>& map, const node_voxels& nv
   auto quality_of = [&](view<const std::uint32_t> nodes) {
     buffer<float, M> out(policy, nodes.size());
     auto ov = out.view();
-    auto q = sf.quality;
-    for_each_index(policy, nodes.size(), [=] DISC_HD(std::size_t i) { ov[i] = q[nodes[i] - a]; });
+    for_each_index(policy, nodes.size(),
+                   [=] DISC_HD(std::size_t i) { ov[i] = quality[nodes[i] - a]; });
     return out;
   };
-  const std::size_t cd = map.dino().channels(), cc = map.clip().channels();
-  if (plan.new_instances > 0) {
-    const auto q = quality_of(nr);
-    map.dino_storage().append(policy, rows_of(nr, sf.dino, cd), q);
-    map.clip_storage().append(policy, rows_of(nr, sf.clip, cc), q);
-  }
-  // Segments that joined an existing instance or a new one they do not found.
-  buffer<std::uint32_t, M> fused(policy, plan.nodes.size());
-  const std::size_t nf =
-      select_indices(policy, plan.nodes.size(), fused, [=] DISC_HD(std::uint32_t j) {
-        const std::uint32_t n = cn[j];
-        return n >= a && !(lower_index(nr, n) < nr.size() && nr[lower_index(nr, n)] == n);
-      });
-  if (nf > 0) {
-    auto fv = fused.view().first(nf);
-    buffer<std::uint32_t, M> nodes(policy, nf), targets(policy, nf);
-    gather(policy, fv, plan.nodes, nodes);
-    gather(policy, fv, plan.survivor, targets);
-    const auto q = quality_of(nodes.view());
-    map.dino_storage().fuse(policy, dino_rule, targets, rows_of(nodes.view(), sf.dino, cd), q);
-    map.clip_storage().fuse(policy, clip_rule, targets, rows_of(nodes.view(), sf.clip, cc), q);
-  }
-  buffer<std::uint32_t, M> merged(policy, plan.nodes.size());
-  const auto active = nv.active;
-  const std::size_t nm =
-      select_indices(policy, plan.nodes.size(), merged,
-                     [=] DISC_HD(std::uint32_t j) { return cn[j] < a && active[cn[j]] != sv[j]; });
-  if (nm > 0) {
-    auto mv = merged.view().first(nm);
-    buffer<std::uint32_t, M> sources(policy, nm), destinations(policy, nm);
-    auto so = sources.view();
-    for_each_index(policy, nm, [=] DISC_HD(std::size_t i) { so[i] = active[cn[mv[i]]]; });
-    gather(policy, mv, plan.survivor, destinations);
-    map.dino_storage().merge(policy, dino_rule, sources, destinations);
-    map.clip_storage().merge(policy, clip_rule, sources, destinations);
-  }
+  if (!u.new_roots.empty()) bank.append(policy, rows_of(u.new_roots), quality_of(u.new_roots));
+  if (u.fused.size() > 0)
+    bank.fuse(policy, rule, u.fused_into, rows_of(u.fused.view()), quality_of(u.fused.view()));
+  if (u.merged.size() > 0) bank.merge(policy, rule, u.merged, u.merged_into);
+}
+
+/// Appends the new instances' first observations, fuses the other segments into their
+/// survivors and merges absorbed instances, in every bank; colours fuse by pixel weight.
+template <class P, class M, class DinoRule, class ClipRule>
+void apply_features(const P& policy, instance_map<M>& map, const node_voxels& nv,
+                    const frame_plan<M>& plan, const segment_features& sf, DinoRule dino_rule,
+                    ClipRule clip_rule) {
+  const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
+  const auto u = plan_bank_updates(policy, nv, plan);
+  update_bank(policy, map.dino_storage(), dino_rule, u, a, sf.dino, sf.quality);
+  update_bank(policy, map.clip_storage(), clip_rule, u, a, sf.clip, sf.quality);
+  update_bank(policy, map.colour_storage(), quality_weighted_mean{}, u, a, sf.colour,
+              sf.colour_weight);
 }
 
 }  // namespace disc::detail

@@ -3,10 +3,12 @@
 // map-wide passes of finalize.
 #pragma once
 
+#include <disc/core/detail/accessible.hpp>
 #include <disc/features/distinctiveness.hpp>
 #include <disc/features/mask_pooling.hpp>
 #include <disc/features/view_quality.hpp>
 #include <disc/map/detail/apply.hpp>
+#include <disc/map/detail/segment_colour.hpp>
 #include <disc/map/frontend.hpp>
 #include <disc/map/mapper_config.hpp>
 
@@ -72,11 +74,14 @@ segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
   return out;
 }
 
-/// Per segment node: DINO and CLIP rows and the CLIP view quality.
+/// Per segment node: DINO and CLIP rows, the CLIP view quality, and the mean colour with its
+/// pixel weight.
 template <memory_space M>
 struct frame_feature_rows {
-  buffer<float, M> dino, clip, quality;
-  [[nodiscard]] segment_features rows() const { return {dino.view(), clip.view(), quality.view()}; }
+  buffer<float, M> dino, clip, quality, colour, colour_weight;
+  [[nodiscard]] segment_features rows() const {
+    return {dino.view(), clip.view(), quality.view(), colour.view(), colour_weight.view()};
+  }
 };
 
 /// Rows of `pooled` for the segment nodes' masks.
@@ -135,6 +140,7 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
   auto qv = q.view();
   auto mv = seg.mask.view();
   for_each_index(policy, seg.count, [=] DISC_HD(std::size_t j) { qo[j] = qv[mv[j]].quality; });
+  segment_colours(policy, f.masks, f.colour, seg.mask.view(), out.colour, out.colour_weight);
   return out;
 }
 
@@ -156,6 +162,10 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
   };
   grid_matches(f.dino, "the DINO", map.dino().channels());
   grid_matches(f.clip, "the CLIP", map.clip().channels());
+  require(f.colour.empty() || f.colour.size() == f.camera.pixel_count() * 3, where,
+          "the colour image has " + std::to_string(f.colour.size())
+              + " bytes, not width x height x 3 = " + std::to_string(f.camera.pixel_count() * 3));
+  require_accessible(policy, f.colour, where, "colour image");
   validate(policy, f.dino, where);
   validate(policy, f.clip, where, true);
 }

@@ -7,6 +7,7 @@
 
 #include <charconv>
 #include <chrono>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -60,6 +61,16 @@ inline void take_input(std::string_view arg, std::string& input) {
 inline void require_input_and_backend(const std::string& input, const std::string& backend) {
   if (input.empty()) throw usage_error{"no INPUT"};
   if (backend != "host" && backend != "cuda") throw usage_error{"--backend is host or cuda"};
+}
+
+/// True (after printing `usage` to stdout) when an argument is --help or -h.
+inline bool help_requested(int argc, char** argv, const char* usage) {
+  for (int i = 1; i < argc; ++i)
+    if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
+      std::printf("%s", usage);
+      return true;
+    }
+  return false;
 }
 
 inline double ms_since(std::chrono::steady_clock::time_point start) {

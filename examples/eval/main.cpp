@@ -25,11 +25,7 @@
 namespace disc_eval {
 
 inline int main_body(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i)
-    if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
-      std::printf("%s", usage);
-      return 0;
-    }
+  if (disc_examples::help_requested(argc, argv, usage)) return 0;
   const options o = parse_args(argc, argv);
   const std::string report = o.command == "semseg" ? run_semseg(o) : run_retrieval(o);
   if (!o.json.empty()) {

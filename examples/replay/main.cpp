@@ -127,11 +127,7 @@ int run(const P& policy, const options& o, const std::string& backend) {
 }
 
 inline int main_body(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i)
-    if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
-      std::printf("%s", usage);
-      return 0;
-    }
+  if (disc_examples::help_requested(argc, argv, usage)) return 0;
   options o = parse_args(argc, argv);
   const std::string backend = disc_examples::resolve_backend("disc_replay", o.backend);
   if (o.pixel_stride == 0) o.pixel_stride = backend == "host" ? host_default_pixel_stride : 1;

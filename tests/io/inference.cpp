@@ -20,19 +20,8 @@ namespace fs = std::filesystem;
 using disc_test::require_disc_error;
 
 /// A fresh temp directory, removed at scope exit.
-struct temp_dir {
-  fs::path path;
-  temp_dir() {
-    static std::mt19937_64 rng{std::random_device{}()};
-    path = fs::temp_directory_path() / ("disc_io_inference_" + std::to_string(rng()));
-    fs::create_directories(path);
-  }
-  ~temp_dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  temp_dir(const temp_dir&) = delete;
-  temp_dir& operator=(const temp_dir&) = delete;
+struct temp_dir : disc_test::temp_dir {
+  temp_dir() : disc_test::temp_dir("disc_io_inference_") {}
 };
 
 inline std::vector<float> random_floats(std::size_t n, std::uint64_t seed) {

@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstdint>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -63,5 +64,26 @@ void require_disc_error(F&& f, const std::string& fragment) {
   }
   FAIL("expected a disc::error containing '" << fragment << "'");
 }
+
+/// A fresh folder under the system's temp directory, named by `prefix` and a random number,
+/// removed with everything in it at scope exit.
+struct temp_dir {
+  std::filesystem::path path;
+  explicit temp_dir(const std::string& prefix = "disc_test_") {
+    static std::mt19937_64 rng{std::random_device{}()};
+    path = std::filesystem::temp_directory_path() / (prefix + std::to_string(rng()));
+    std::filesystem::create_directories(path);
+  }
+  ~temp_dir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  temp_dir(const temp_dir&) = delete;
+  temp_dir& operator=(const temp_dir&) = delete;
+  /// The path of `name` inside the folder, as a string.
+  [[nodiscard]] std::string operator/(const std::string& name) const {
+    return (path / name).string();
+  }
+};
 
 }  // namespace disc_test

@@ -2,6 +2,8 @@
 // output and exit status, a small JSON reader for the reports, and small input files.
 #pragma once
 
+#include "../support/test_support.hpp"
+
 #include <disc/io/npy.hpp>
 #include <disc/io/point_cloud.hpp>
 
@@ -24,22 +26,8 @@ namespace tools_test {
 namespace fs = std::filesystem;
 
 /// A fresh temp folder, removed at scope exit.
-struct temp_dir {
-  fs::path path;
-  temp_dir() {
-    static std::mt19937_64 rng{std::random_device{}()};
-    path = fs::temp_directory_path() / ("disc_tools_" + std::to_string(rng()));
-    fs::create_directories(path);
-  }
-  ~temp_dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  temp_dir(const temp_dir&) = delete;
-  temp_dir& operator=(const temp_dir&) = delete;
-  [[nodiscard]] std::string operator/(const std::string& name) const {
-    return (path / name).string();
-  }
+struct temp_dir : disc_test::temp_dir {
+  temp_dir() : disc_test::temp_dir("disc_tools_") {}
 };
 
 inline std::string slurp(const fs::path& file) {

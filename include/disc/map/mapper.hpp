@@ -115,10 +115,17 @@ class mapper {
   /// Frames integrated so far (the index the next frame gets).
   [[nodiscard]] std::uint32_t frames() const noexcept { return frames_; }
 
-  /// Replaces the map (e.g. one loaded from a file); the broad phase is rebuilt.
+  /// Replaces the map (e.g. one loaded from a file); the broad phase is rebuilt. Ids without a
+  /// colour row (a map built by hand) get one, unobserved.
   void reset(instance_map<memory_space> map, std::uint32_t frames) {
     map_ = std::move(map);
     frames_ = frames;
+    if (const std::size_t missing = map_.size() - map_.colour().size(); missing > 0) {
+      buffer<float, memory_space> rows(policy_, missing * 3), weights(policy_, missing);
+      fill(policy_, rows, 0.0f);
+      fill(policy_, weights, 0.0f);
+      map_.colour_storage().append(policy_, rows, weights);
+    }
     index_ = detail::box_index<memory_space>(policy_);
     index_.rebuild(policy_, map_.records());
   }

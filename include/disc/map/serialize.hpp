@@ -88,12 +88,21 @@ struct byte_reader {
   }
 };
 
+/// Writes a bank's n rows; rows it lacks (a colour bank a custom mapper never filled) are
+/// written as zeros with weight 0, i.e. never observed.
 template <class P, class M>
-void put_bank(const P& policy, byte_writer& w, const feature_bank<M>& b) {
-  w.put(to_host(policy, b.features()));
-  w.put(to_host(policy, b.quality()));
-  w.put(to_host(policy, b.weight()));
-  w.put(to_host(policy, b.counts()));
+void put_bank(const P& policy, byte_writer& w, const feature_bank<M>& b, std::size_t n) {
+  auto f = to_host(policy, b.features());
+  auto q = to_host(policy, b.quality()), wt = to_host(policy, b.weight());
+  auto k = to_host(policy, b.counts());
+  f.resize(n * b.channels(), 0.0f);
+  q.resize(n, 0.0f);
+  wt.resize(n, 0.0f);
+  k.resize(n, 0u);
+  w.put(f);
+  w.put(q);
+  w.put(wt);
+  w.put(k);
 }
 
 template <class P, class M>
@@ -140,9 +149,9 @@ void save_map(const P& policy, const instance_map<M>& map, std::uint32_t frames,
   w.put(std::uint64_t{frames});
   w.put(rec);
   w.put(keys);
-  detail::put_bank(policy, w, map.dino());
-  detail::put_bank(policy, w, map.clip());
-  detail::put_bank(policy, w, map.colour());
+  detail::put_bank(policy, w, map.dino(), rec.size());
+  detail::put_bank(policy, w, map.clip(), rec.size());
+  detail::put_bank(policy, w, map.colour(), rec.size());
   w.put(detail::fnv1a(w.bytes, w.bytes.size()));
   io::detail::write_atomically(file, where, [&](std::ofstream& out) {
     out.write(w.bytes.data(), static_cast<std::streamsize>(w.bytes.size()));
@@ -276,7 +285,7 @@ void export_map_ply(const P& policy, const instance_map<M>& map, const std::file
       const float t = hi > lo && std::isfinite(values[i]) ? (values[i] - lo) / (hi - lo) : 0.0f;
       c = {static_cast<std::uint32_t>(255 * t), 0, static_cast<std::uint32_t>(255 * (1 - t))};
     }
-    if (mode == map_colouring::observed)
+    if (mode == map_colouring::observed && std::size_t{i} * 3 + 2 < observed.size())
       for (std::size_t k = 0; k < 3; ++k)
         c[k] = static_cast<std::uint32_t>(std::lround(255.0f * observed[std::size_t{i} * 3 + k]));
     for (std::uint32_t k = 0; k < rec[i].voxel_count; ++k) {

@@ -15,9 +15,11 @@
 #include <disc/sim.hpp>
 
 #include "common/cli.hpp"
+#include "demo/frames.hpp"
 #include "demo/options.hpp"
 #include "demo/progress.hpp"
 #include "demo/quality.hpp"
+#include "demo/snapshot.hpp"
 #include "demo/truth.hpp"
 
 #include <chrono>
@@ -44,32 +46,6 @@ inline disc::mapper_config demo_config(const options& o) {
   disc::mapper_config c;
   c.frontend.stride = o.stride;
   return c;
-}
-
-/// One frame's figures, for frames.csv and the totals.
-struct frame_row {
-  std::size_t pose = 0;
-  disc::frame_stats stats;
-  double integrate_ms = 0, render_ms = 0, models_ms = 0, truth_ms = 0;
-};
-
-inline void write_csv(const std::filesystem::path& file, const std::vector<frame_row>& rows) {
-  std::ofstream out(file);
-  disc::require(static_cast<bool>(out), "disc_demo", "cannot write " + file.string());
-  out << "frame,pose,masks,segments_kept,segments_used,active,overlapping_pairs,unions,"
-         "associated,new_instances,merged,instances,voxels,frontend_ms,features_ms,"
-         "broad_phase_ms,overlap_ms,update_ms,integrate_ms,render_ms,models_ms,truth_ms\n";
-  for (std::size_t f = 0; f < rows.size(); ++f) {
-    const auto& r = rows[f];
-    const auto& s = r.stats;
-    out << f << ',' << r.pose << ',' << s.masks << ',' << s.segments_kept << ',' << s.segments_used
-        << ',' << s.active << ',' << s.overlapping_pairs << ',' << s.unions << ',' << s.associated
-        << ',' << s.new_instances << ',' << s.merged << ',' << s.instances << ',' << s.voxels << ','
-        << s.time.frontend_ms << ',' << s.time.features_ms << ',' << s.time.broad_phase_ms << ','
-        << s.time.overlap_ms << ',' << s.time.update_ms << ',' << r.integrate_ms << ','
-        << r.render_ms << ',' << r.models_ms << ',' << r.truth_ms << '\n';
-  }
-  disc::require(static_cast<bool>(out), "disc_demo", "writing " + file.string() + " failed");
 }
 
 /// `n` pose indices spread evenly over `poses` poses (all of them when n >= poses).
@@ -154,36 +130,6 @@ mapped_scene<P> map_scene(const P& policy, const options& o, const disc::sim::sc
   return out;
 }
 
-/// Mean of a per-frame figure.
-template <class F>
-double mean_of(const std::vector<frame_row>& rows, F f) {
-  double sum = 0;
-  for (const auto& r : rows)
-    sum += f(r);
-  return rows.empty() ? 0.0 : sum / static_cast<double>(rows.size());
-}
-
-inline void print_timing(const std::vector<frame_row>& rows) {
-  std::printf("time per frame (ms, mean over %zu frames):\n", rows.size());
-  std::printf("  render + sensor noise   %8.2f  (simulation, not counted)\n",
-              mean_of(rows, [](const frame_row& r) { return r.render_ms; }));
-  std::printf("  models (seg+clip+dino)  %8.2f  (simulated inference, not counted)\n",
-              mean_of(rows, [](const frame_row& r) { return r.models_ms; }));
-  std::printf("  ground truth            %8.2f  (evaluation, not counted)\n",
-              mean_of(rows, [](const frame_row& r) { return r.truth_ms; }));
-  std::printf("  mapper integrate        %8.2f  = ms_per_frame\n",
-              mean_of(rows, [](const frame_row& r) { return r.integrate_ms; }));
-  const std::pair<const char*, double disc::stage_times::*> stages[] = {
-      {"front end", &disc::stage_times::frontend_ms},
-      {"features", &disc::stage_times::features_ms},
-      {"broad phase", &disc::stage_times::broad_phase_ms},
-      {"overlap + decisions", &disc::stage_times::overlap_ms},
-      {"map update", &disc::stage_times::update_ms}};
-  for (const auto& [name, field] : stages)
-    std::printf("    %-21s %8.2f\n", name,
-                mean_of(rows, [&](const frame_row& r) { return r.stats.time.*field; }));
-}
-
 /// Labels of every predicted entry: the best class text among those not excluded (-1: none).
 template <class P, class M>
 std::vector<std::int32_t> labels_of(const P& policy, const disc::instance_map<M>& map,
@@ -245,12 +191,12 @@ inline instance_scores score_instances(const predicted_instances& pred, const vo
 
 /// Scores the map against the ground truth.
 template <class P>
-quality_report evaluate(const P& policy, const disc::sim::scene& s, mapped_scene<P>& ms) {
+quality_report evaluate(const P& policy, const disc::sim::scene& s, mapped_scene<P>& ms,
+                        const std::vector<double>& coverage) {
   const auto& codes = ms.truth.codes();
   const voxel_coder& coder = ms.truth.coder();
   const auto& map = ms.mapper.map();
   const auto pred = predicted_of(policy, map);
-  const auto coverage = observed_coverage(s, coder, codes);
   const auto text = disc::to_buffer(policy, ms.text);
   const auto structural = structural_classes();
   const auto label_any = labels_of(policy, map, pred, text, {0});
@@ -273,6 +219,38 @@ inline void print_matches(const char* what, const match_scores& m) {
       "(mean IoU %.3f)\n  precision %.4f  recall %.4f  recall_all %.4f\n",
       what, m.predicted, m.gt, m.gt_covered, m.matches, m.mean_iou, m.precision(), m.recall(),
       m.recall_all());
+}
+
+/// Ray-cast coverage of every instance from the mapped poses (disc::sim::coverage_analysis), in
+/// the sensor's depth range; prints the scene's totals and returns the fraction per instance id.
+template <class P>
+std::vector<double> coverage_of(const P& policy, const options& o, const disc::sim::scene& s,
+                                const disc::sim::trajectory& traj,
+                                const std::vector<std::size_t>& poses,
+                                const disc::pinhole_camera& cam) {
+  const auto t = clock_type::now();
+  const disc::sim::coverage_config c{demo_config(o).frontend.voxel_size, o.coverage_stride,
+                                     min_depth, max_depth};
+  disc::sim::coverage_analysis<disc::memory_space_t<P>> a(policy, s, c);
+  for (std::size_t p : poses)
+    a.observe(policy, cam, traj.poses[p]);
+  const auto r = a.report(policy);
+  std::vector<double> out(r.surface.size());
+  std::size_t objects = 0, covered = 0;
+  for (std::size_t id = 0; id < out.size(); ++id) {
+    out[id] = r.fraction(id);
+    if (id == 0 || disc::sim::is_structural(s.class_of(std::uint32_t(id)))) continue;
+    ++objects;
+    covered += out[id] >= 0.5;
+  }
+  std::printf(
+      "coverage (rays from the %zu mapped poses through every %d-th pixel, depth [%.1f, %.0f] m): "
+      "%llu of %llu surface voxels observed (%.1f %%), %zu of %zu objects at >= 0.5 (%.0f ms)\n",
+      poses.size(), o.coverage_stride, double(min_depth), double(max_depth),
+      static_cast<unsigned long long>(r.observed_total),
+      static_cast<unsigned long long>(r.surface_total), 100.0 * r.total_fraction(), covered,
+      objects, ms_since(t));
+  return out;
 }
 
 /// Maps, evaluates and reports on `policy`; returns the exit status.
@@ -321,8 +299,9 @@ int run(const P& policy, const options& o, const std::string& backend) {
     std::printf(", device %.0f MiB in use at peak (%.0f MiB above the start)", ms.device.peak_mib,
                 ms.device.peak_mib - ms.device.baseline_mib);
   std::printf("\n");
+  const auto coverage = coverage_of(policy, o, s, traj, poses, cam);
   t = clock_type::now();
-  const quality_report q = evaluate(policy, s, ms);
+  const quality_report q = evaluate(policy, s, ms, coverage);
   std::printf(
       "ground truth: %zu observed (voxel, instance) pairs from the clean depth, %zu from "
       "the measured depth; evaluation %.0f ms\n",
@@ -346,6 +325,11 @@ int run(const P& policy, const options& o, const std::string& backend) {
     disc::export_map_ply(policy, ms.mapper.map(), dir / "map.ply", disc::map_colouring::instance);
     write_csv(dir / "frames.csv", ms.rows);
     std::printf("wrote %s/{map.discmap, map.ply, frames.csv}\n", o.output.c_str());
+  }
+  if (!o.snapshot.empty()) {
+    const auto pred = predicted_of(policy, ms.mapper.map());
+    disc::io::write_color_png(o.snapshot, render_snapshot(pred, ms.mapper.map().voxel_size()));
+    std::printf("wrote %s\n", o.snapshot.c_str());
   }
   const double ms_per_frame = mean_of(ms.rows, [](const frame_row& r) { return r.integrate_ms; });
   std::printf(

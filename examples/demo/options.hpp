@@ -12,14 +12,17 @@ namespace disc_demo {
 constexpr const char* usage =
     "usage: disc_demo [--floors F] [--rooms R] [--objects K] [--frames N] [--seed S]\n"
     "                 [--noise on|off] [--backend host|cuda|auto] [--output DIR]\n"
-    "                 [--width W --height H] [--stride S]\n"
+    "                 [--width W --height H] [--stride S] [--coverage-stride S]\n"
+    "                 [--snapshot FILE.png]\n"
     "Maps a synthetic building (F floors of R rooms with about K objects per room) from N frames\n"
     "of its exploration trajectory and scores the map against the ground truth.\n"
     "Defaults: 2 floors, 10 rooms per floor, 25 objects per room, 2000 frames, seed 1, noise on,\n"
     "backend auto (cuda when built with nvcc and a GPU is present), 640 x 480, the mapper\n"
     "back-projecting every pixel (stride 1). The host backend uses --frames 1000 --stride 2\n"
     "unless given (see docs/demo.md). --output DIR writes map.discmap, map.ply (one colour per\n"
-    "instance) and frames.csv.\n";
+    "instance) and frames.csv. --coverage-stride S (default 2): the coverage analysis casts rays\n"
+    "through every S-th pixel of every mapped pose. --snapshot FILE.png renders the final map\n"
+    "(the ground floor, below 2.2 m, coloured by instance).\n";
 
 /// Frames of the default run on the host backend: 2000 frames of the default scene take too
 /// long on a small CPU (docs/demo.md has the measurements).
@@ -35,7 +38,9 @@ struct options {
   bool noise = true;
   std::string backend = "auto", output;
   int width = 640, height = 480;
-  int stride = 0;              ///< 0: the backend's default
+  int stride = 0;  ///< 0: the backend's default
+  int coverage_stride = 2;
+  std::string snapshot;
   bool host_defaults = false;  ///< frames or stride were set to the host's defaults
 };
 
@@ -66,7 +71,13 @@ inline options parse_args(int argc, char** argv) {
     else if (arg == "--stride") {
       o.stride = parse<int>(value(), arg);
       if (o.stride < 1) throw usage_error{"--stride must be in [1, 16]"};
-    } else if (arg == "--output")
+    } else if (arg == "--coverage-stride") {
+      o.coverage_stride = parse<int>(value(), arg);
+      if (o.coverage_stride < 1 || o.coverage_stride > 64)
+        throw usage_error{"--coverage-stride must be in [1, 64]"};
+    } else if (arg == "--snapshot")
+      o.snapshot = value();
+    else if (arg == "--output")
       o.output = value();
     else if (arg == "--backend")
       o.backend = value();

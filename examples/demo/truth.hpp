@@ -1,6 +1,5 @@
 // disc_demo's ground truth: the voxels each scene instance was observed in, accumulated from the
-// clean rendered depth and instance images of every integrated frame, and each instance's
-// observed coverage (the fraction of its exposed surface that those voxels reach).
+// clean rendered depth and instance images of every integrated frame.
 //
 // A (voxel, instance) observation is one 64-bit code, voxel-major: code = voxel * R + instance,
 // with voxel a dense index into the scene's bounding grid and R = instances + 1. Sorting codes
@@ -11,6 +10,7 @@
 #include <disc/core.hpp>
 #include <disc/geometry/camera.hpp>
 #include <disc/sim/scene_types.hpp>
+#include <disc/sim/voxel_codes.hpp>
 #include <disc/voxel/voxel_key.hpp>
 
 #include <algorithm>
@@ -22,54 +22,9 @@
 
 namespace disc_demo {
 
-/// Dense indices of the voxels of a scene's bounding box (plus a one-voxel margin), combined
-/// with instance ids into sortable codes.
-struct voxel_coder {
-  static constexpr std::uint64_t invalid = std::numeric_limits<std::uint64_t>::max();
-  float voxel_size = 0;
-  std::int32_t x0 = 0, y0 = 0, z0 = 0;  ///< voxel coordinates of the grid's first voxel
-  std::uint64_t nx = 0, ny = 0, nz = 0;
-  std::uint64_t radix = 1;  ///< instances + 1
-
-  /// The grid of scene `s` at `size`; throws disc::error when codes would not fit 64 bits.
-  static voxel_coder of(const disc::sim::scene& s, float size) {
-    disc::aabb<float> b = disc::aabb<float>::empty();
-    for (const auto& p : s.primitives)
-      b = disc::merge(b, p.bounds);
-    disc::require(disc::is_valid(b), "disc_demo", "the scene has no primitives");
-    voxel_coder c;
-    c.voxel_size = size;
-    c.x0 = static_cast<std::int32_t>(std::floor(b.min.x / size)) - 1;
-    c.y0 = static_cast<std::int32_t>(std::floor(b.min.y / size)) - 1;
-    c.z0 = static_cast<std::int32_t>(std::floor(b.min.z / size)) - 1;
-    c.nx = static_cast<std::uint64_t>(std::floor(b.max.x / size)) - c.x0 + 2;
-    c.ny = static_cast<std::uint64_t>(std::floor(b.max.y / size)) - c.y0 + 2;
-    c.nz = static_cast<std::uint64_t>(std::floor(b.max.z / size)) - c.z0 + 2;
-    c.radix = s.instances.size() + 1;
-    const long double codes = static_cast<long double>(c.nx) * c.ny * c.nz * c.radix;
-    disc::require(codes < 1.8e19L, "disc_demo",
-                  "the scene is too large for 64-bit ground-truth codes at this voxel size");
-    return c;
-  }
-  /// The dense index of `k`, or invalid outside the grid.
-  DISC_HD std::uint64_t index(disc::voxel_key k) const {
-    const std::int64_t x = std::int64_t{k.x()} - x0, y = std::int64_t{k.y()} - y0,
-                       z = std::int64_t{k.z()} - z0;
-    if (x < 0 || y < 0 || z < 0) return invalid;
-    if (std::uint64_t(x) >= nx || std::uint64_t(y) >= ny || std::uint64_t(z) >= nz) return invalid;
-    return (std::uint64_t(x) * ny + std::uint64_t(y)) * nz + std::uint64_t(z);
-  }
-  DISC_HD std::uint64_t code(std::uint64_t voxel, std::uint32_t instance) const {
-    return voxel * radix + instance;
-  }
-  /// The voxel centre of dense index v.
-  [[nodiscard]] disc::vec3f centre(std::uint64_t v) const {
-    const auto z = static_cast<std::int32_t>(v % nz), y = static_cast<std::int32_t>(v / nz % ny),
-               x = static_cast<std::int32_t>(v / nz / ny);
-    return {(x0 + x + 0.5f) * voxel_size, (y0 + y + 0.5f) * voxel_size,
-            (z0 + z + 0.5f) * voxel_size};
-  }
-};
+/// Dense voxel indices of the scene's grid combined with instance ids (disc::sim's, shared with
+/// the coverage analysis).
+using disc::sim::voxel_coder;
 
 /// Writes the code of every pixel's (voxel, instance), or invalid where the pixel has no depth
 /// in [min_depth, max_depth], no instance, or a column or row that is not a multiple of
@@ -160,5 +115,3 @@ inline std::vector<std::uint64_t> observed_counts(const voxel_coder& coder,
 }
 
 }  // namespace disc_demo
-
-#include "coverage.hpp"

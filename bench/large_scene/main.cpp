@@ -125,6 +125,32 @@ std::vector<frame_row> map_frames(const P& policy, const options& o, frame_sourc
   return rows;
 }
 
+/// The ray-cast coverage of the scene from every mapped pose (each distinct pose once), at the
+/// map's voxel size and the sensor's depth range; prints it and returns the scene's fraction.
+template <class P>
+double print_coverage(const P& policy, const options& o, const disc::sim::scene& s,
+                      const disc::sim::trajectory& traj, const std::vector<frame_row>& rows,
+                      const disc::pinhole_camera& cam, float voxel_size) {
+  const auto t = clock_type::now();
+  std::vector<std::uint8_t> used(traj.poses.size(), 0);
+  disc::sim::coverage_analysis<disc::memory_space_t<P>> a(
+      policy, s, {voxel_size, o.coverage_stride, min_depth, max_depth});
+  for (const auto& r : rows)
+    if (!used[r.pose]++) a.observe(policy, cam, traj.poses[r.pose]);
+  const auto rep = a.report(policy);
+  std::size_t objects = 0, covered = 0;
+  for (std::uint32_t id : s.object_ids())
+    ++objects, covered += rep.fraction(id) >= 0.5;
+  std::printf(
+      "coverage (%llu poses, every %d-th pixel): %llu of %llu surface voxels observed (%.1f %%), "
+      "%zu of %zu objects at >= 0.5; %.1f s\n",
+      static_cast<unsigned long long>(rep.poses), o.coverage_stride,
+      static_cast<unsigned long long>(rep.observed_total),
+      static_cast<unsigned long long>(rep.surface_total), 100.0 * rep.total_fraction(), covered,
+      objects, ms_since(t) / 1000.0);
+  return rep.total_fraction();
+}
+
 template <class P>
 int run(const P& policy, const options& o) {
   auto t = clock_type::now();
@@ -163,14 +189,17 @@ int run(const P& policy, const options& o) {
     write_csv(o.csv, rows);
     std::printf("wrote %s\n", o.csv.c_str());
   }
+  const double coverage =
+      o.coverage_stride > 0 ? print_coverage(policy, o, s, traj, rows, cam, cfg.frontend.voxel_size)
+                            : -1.0;
   const std::size_t n = rows.size();
   std::printf(
       "summary: frames=%zu median_ms=%.3f p99_ms=%.3f late_early_ratio=%.4f instances=%zu "
-      "voxels=%zu host_rss_mib=%.0f device_used_mib=%.0f backend=%s\n",
+      "voxels=%zu host_rss_mib=%.0f device_used_mib=%.0f coverage=%.4f backend=%s\n",
       n, quantile_ms(rows, 0, n, 0.5), quantile_ms(rows, 0, n, 0.99),
       quantile_ms(rows, n - n / 8, n, 0.5) / quantile_ms(rows, n / 8, n / 4, 0.5),
       rows.back().stats.instances, rows.back().stats.voxels, rows.back().rss_mib,
-      rows.back().device_mib, o.backend.c_str());
+      rows.back().device_mib, coverage, o.backend.c_str());
   return 0;
 }
 

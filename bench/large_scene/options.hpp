@@ -20,7 +20,8 @@ constexpr const char* usage =
     "Defaults: cuda when built with nvcc, 4000 frames, 3 floors x 14 rooms x 50 objects, seed 1,\n"
     "stride 1, noise on, pose step 1 (consecutive poses; the path runs back and forth when N is\n"
     "larger than it), memory every frame, 640 x 480, no coverage analysis (--coverage-stride S:\n"
-    "ray-cast coverage of every mapped pose at every S-th pixel after the run).\n";
+    "ray-cast coverage of every mapped pose at every S-th pixel after the run; the summary\n"
+    "prints coverage=-1 without it).\n";
 
 struct options {
   std::string backend = DISC_HAS_CUDA ? "cuda" : "host", csv;

@@ -302,7 +302,8 @@ TEMPLATE_TEST_CASE("sim coverage: a generated scene's hits all land in the model
   const auto [model, observed] = t::codes_of(policy, a);
   const auto rs = disc::sim::make_render_scene(policy, s);
   const auto f = disc::sim::render(policy, rs, cam, poses[1]);
-  const auto depth = disc::to_host(policy, f.depth), inst = disc::to_host(policy, f.instance);
+  const auto depth = disc::to_host(policy, f.depth);
+  const auto inst = disc::to_host(policy, f.instance);
   const auto pose = disc::to_rigid_transform(poses[1], "test");
   std::size_t checked = 0;
   for (int v = 0; v < cam.height; v += 7)

@@ -37,7 +37,7 @@ awk -F, -v w="$window" -v out="$tmp" '
 ' "$csv"
 memlabel=$(cat "$tmp/memlabel")
 gnuplot <<GP
-set terminal pngcairo size 1000,900 font ",11"
+set terminal pngcairo size 1000,900 font ",11" noenhanced
 set output "$png"
 set multiplot layout 3,1 title "$title"
 set grid

@@ -110,9 +110,11 @@ std::vector<frame_row> map_frames(const P& policy, const options& o, frame_sourc
       policy.synchronize();  // the simulation's work is done: start the integrate clock
       row.sim_ms = ms_since(t);
       t = clock_type::now();
+      const double cpu = process_cpu_ms();
       const disc::frame_stats st = mapper.integrate(in);
       policy.synchronize();
       row.integrate_ms = ms_since(t);
+      row.integrate_cpu_ms = process_cpu_ms() - cpu;
       return st;
     });
     if (f % o.sample_every == 0 || f + 1 == o.frames) {
@@ -194,12 +196,14 @@ int run(const P& policy, const options& o) {
                             : -1.0;
   const std::size_t n = rows.size();
   std::printf(
-      "summary: frames=%zu median_ms=%.3f p99_ms=%.3f late_early_ratio=%.4f instances=%zu "
+      "summary: frames=%zu median_ms=%.3f p99_ms=%.3f late_early_ratio=%.4f median_cpu_ms=%.3f "
+      "instances=%zu "
       "voxels=%zu host_rss_mib=%.0f device_used_mib=%.0f coverage=%.4f backend=%s\n",
       n, quantile_ms(rows, 0, n, 0.5), quantile_ms(rows, 0, n, 0.99),
       quantile_ms(rows, n - n / 8, n, 0.5) / quantile_ms(rows, n / 8, n / 4, 0.5),
-      rows.back().stats.instances, rows.back().stats.voxels, rows.back().rss_mib,
-      rows.back().device_mib, coverage, o.backend.c_str());
+      quantile_ms(rows, 0, n, 0.5, &frame_row::integrate_cpu_ms), rows.back().stats.instances,
+      rows.back().stats.voxels, rows.back().rss_mib, rows.back().device_mib, coverage,
+      o.backend.c_str());
   return 0;
 }
 

@@ -335,7 +335,7 @@ TEMPLATE_TEST_CASE("sim coverage: errors", "[sim][coverage]", DISC_TEST_POLICIES
   const auto policy = disc_test::make_policy<TestType>();
   using A = disc::sim::coverage_analysis<disc::memory_space_t<TestType>>;
   const auto s = t::scene_of({t::make_prim({0, 0, 0}, {1, 1, 1}, 1)});
-  disc_test::require_disc_error([&] { A(policy, s, {0.0f}); }, "voxel size");
+  disc_test::require_disc_error([&] { A(policy, s, {0.0f}); }, "coverage_analysis: voxel size");
   disc_test::require_disc_error([&] { A(policy, s, {NAN}); }, "voxel size");
   disc_test::require_disc_error([&] { A(policy, s, {0.1f, 0}); }, "stride");
   disc_test::require_disc_error([&] { A(policy, s, {0.1f, 65}); }, "stride");
@@ -346,6 +346,11 @@ TEMPLATE_TEST_CASE("sim coverage: errors", "[sim][coverage]", DISC_TEST_POLICIES
         A(policy, t::scene_of({t::make_prim({0, 0, 0}, {1, 1, 1}, 0)}), {0.1f});
       },
       "instance id 0");
+  disc_test::require_disc_error(
+      [&] {
+        A(policy, t::scene_of({t::make_prim({0, 0, 0}, {30000, 1, 1}, 1)}), {0.025f});
+      },
+      "voxel_key range");
   A a(policy, s, {0.1f});
   disc_test::require_disc_error(
       [&] {

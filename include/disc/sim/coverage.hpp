@@ -147,13 +147,7 @@ class coverage_analysis {
   /// infinite), a scene too large for 64-bit codes, or an invalid primitive (see render_scene).
   template <policy_for<M> P>
   coverage_analysis(const P& policy, const scene& s, const coverage_config& config = {})
-      : config_(config), rs_(policy, s), coder_(voxel_coder::of(s, config.voxel_size)) {
-    constexpr const char* where = "disc::sim::coverage_analysis";
-    require(config.stride >= 1 && config.stride <= 64, where,
-            "stride must be in [1, 64], got " + std::to_string(config.stride));
-    require(std::isfinite(config.min_depth) && config.min_depth >= 0
-                && !(config.max_depth < config.min_depth) && !std::isnan(config.max_depth),
-            where, "the depth range must satisfy 0 <= min_depth <= max_depth");
+      : config_(checked(config)), rs_(policy, s), coder_(voxel_coder::of(s, config.voxel_size)) {
     std::vector<detail::surface_primitive> prims;
     std::vector<std::uint64_t> first;
     std::uint64_t total = 0;
@@ -220,6 +214,18 @@ class coverage_analysis {
   [[nodiscard]] const coverage_config& config() const { return config_; }
 
  private:
+  static coverage_config checked(const coverage_config& c) {
+    constexpr const char* where = "disc::sim::coverage_analysis";
+    require(std::isfinite(c.voxel_size) && c.voxel_size > 0, where,
+            "voxel size must be finite and positive, got " + std::to_string(c.voxel_size));
+    require(c.stride >= 1 && c.stride <= 64, where,
+            "stride must be in [1, 64], got " + std::to_string(c.stride));
+    require(std::isfinite(c.min_depth) && c.min_depth >= 0 && !(c.max_depth < c.min_depth)
+                && !std::isnan(c.max_depth),
+            where, "the depth range must satisfy 0 <= min_depth <= max_depth");
+    return c;
+  }
+
   coverage_config config_;
   render_scene<M> rs_;
   voxel_coder coder_;

@@ -30,6 +30,6 @@ if(DISC_ENABLE_CUDA)
 else()
   add_executable(disc_large_scene large_scene/main.cpp)
 endif()
-target_link_libraries(disc_large_scene PRIVATE disc::disc disc::stb disc_warnings)
+target_link_libraries(disc_large_scene PRIVATE disc::disc disc_warnings)
 target_include_directories(disc_large_scene PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${PROJECT_SOURCE_DIR}/examples)

@@ -59,6 +59,11 @@ DISC_HD inline face_cells face_of(const surface_primitive& p, int face, float s)
           cell_count(axis_of(p.lo, u), axis_of(p.hi, u), s),
           cell_count(axis_of(p.lo, v), axis_of(p.hi, v), s)};
 }
+/// The centre of [lo, hi], rounded as written (no fused multiply-adds on the device), like every
+/// distance test here, so that both backends keep exactly the same voxels.
+DISC_HD inline vec3f centre_rn(vec3f lo, vec3f hi) {
+  return {mul(0.5f, add(lo.x, hi.x)), mul(0.5f, add(lo.y, hi.y)), mul(0.5f, add(lo.z, hi.z))};
+}
 DISC_HD inline vec3f grown(vec3f v, float e) {
   return {v.x + e, v.y + e, v.z + e};
 }
@@ -86,12 +91,12 @@ DISC_HD inline bool contains(const render_primitive& q, vec3f lo, vec3f hi) {
     return false;
   const auto kind = static_cast<shape>(q.kind);
   if (kind == shape::box) return true;
-  const vec3f c{0.5f * (q.lo.x + q.hi.x), 0.5f * (q.lo.y + q.hi.y), 0.5f * (q.lo.z + q.hi.z)};
-  const float r = 0.5f * (q.hi.x - q.lo.x) + e;
+  const vec3f c = centre_rn(q.lo, q.hi);
+  const float r = add(mul(0.5f, sub(q.hi.x, q.lo.x)), e);
   for (int k = 0; k < 8; ++k) {  // a convex solid holds a box when it holds its corners
-    const float dx = (k & 1 ? hi.x : lo.x) - c.x, dy = (k & 2 ? hi.y : lo.y) - c.y,
-                dz = kind == shape::sphere ? (k & 4 ? hi.z : lo.z) - c.z : 0.0f;
-    if (dx * dx + dy * dy + dz * dz > r * r) return false;
+    const float dx = sub(k & 1 ? hi.x : lo.x, c.x), dy = sub(k & 2 ? hi.y : lo.y, c.y),
+                dz = kind == shape::sphere ? sub(k & 4 ? hi.z : lo.z, c.z) : 0.0f;
+    if (dot3({dx, dy, dz}, {dx, dy, dz}) > mul(r, r)) return false;
   }
   return true;
 }
@@ -140,12 +145,12 @@ DISC_HD inline void cell_distances(const std::int64_t k[3], float s, vec3f c, in
                                    float& dmax) {
   float n2 = 0, f2 = 0;
   for (int ax = 0; ax < dims; ++ax) {
-    const float l = static_cast<float>(k[ax]) * s - axis_of(c, ax),
-                h = static_cast<float>(k[ax] + 1) * s - axis_of(c, ax);
+    const float l = sub(mul(static_cast<float>(k[ax]), s), axis_of(c, ax)),
+                h = sub(mul(static_cast<float>(k[ax] + 1), s), axis_of(c, ax));
     const float near = l > 0 ? l : (h < 0 ? -h : 0.0f), far = fmax_(std::abs(l), std::abs(h));
-    n2 += near * near, f2 += far * far;
+    n2 = add(n2, mul(near, near)), f2 = add(f2, mul(far, far));
   }
-  dmin = std::sqrt(n2), dmax = std::sqrt(f2);
+  dmin = sqrt_rn(n2), dmax = sqrt_rn(f2);
 }
 
 /// Candidate `j` of a cylinder or sphere: its code when the surface reaches the cell and some of
@@ -159,17 +164,17 @@ DISC_HD inline std::uint64_t curved_candidate(const surface_primitive& p, std::u
   const std::int64_t k[3] = {cell_of(glo.x, s) + static_cast<std::int64_t>(j / nz / ny),
                              cell_of(glo.y, s) + static_cast<std::int64_t>(j / nz % ny),
                              cell_of(glo.z, s) + static_cast<std::int64_t>(j % nz)};
-  const vec3f c{0.5f * (p.lo.x + p.hi.x), 0.5f * (p.lo.y + p.hi.y), 0.5f * (p.lo.z + p.hi.z)};
-  const float r = 0.5f * (p.hi.x - p.lo.x);
+  const vec3f c = centre_rn(p.lo, p.hi);
+  const float r = mul(0.5f, sub(p.hi.x, p.lo.x));
   const bool sphere = static_cast<shape>(p.kind) == shape::sphere;
   float dmin = 0, dmax = 0;
   cell_distances(k, s, c, sphere ? 3 : 2, dmin, dmax);
   vec3f a{}, b{};
   clamped_cell(k, s, p.lo, p.hi, a, b);
   bool visible = false;
-  if (dmin <= r + e) {
+  if (dmin <= add(r, e)) {
     const float zlo = static_cast<float>(k[2]) * s, zhi = static_cast<float>(k[2] + 1) * s;
-    const bool side = dmax >= r - e && zhi >= p.lo.z - e && zlo <= p.hi.z + e;
+    const bool side = dmax >= sub(r, e) && zhi >= p.lo.z - e && zlo <= p.hi.z + e;
     visible = side && !hidden(a, b, p.index, nodes, prims);
     for (int cap = 0; cap < 2 && !sphere && !visible; ++cap) {
       const float z = cap ? p.hi.z : p.lo.z;

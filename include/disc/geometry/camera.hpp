@@ -4,6 +4,7 @@
 
 #include <disc/core/config.hpp>
 #include <disc/core/error.hpp>
+#include <disc/core/exact_arithmetic.hpp>
 #include <disc/core/vec.hpp>
 
 #include <Eigen/Core>
@@ -25,9 +26,10 @@ struct pinhole_camera {
   int width = 0;         ///< image columns, positive
   int height = 0;        ///< image rows, positive
 
-  /// The camera-frame point of pixel (u, v) at depth z.
+  /// The camera-frame point of pixel (u, v) at depth z, rounded identically on both backends.
   DISC_HD vec3f unproject(float u, float v, float z) const {
-    return {(u - cx) * z / fx, (v - cy) * z / fy, z};
+    using detail::div_rn, detail::mul_rn, detail::sub_rn;
+    return {div_rn(mul_rn(sub_rn(u, cx), z), fx), div_rn(mul_rn(sub_rn(v, cy), z), fy), z};
   }
   /// The (unnormalised) viewing ray through pixel (u, v): unproject(u, v, 1).
   DISC_HD vec3f ray(float u, float v) const { return unproject(u, v, 1.0f); }
@@ -51,22 +53,27 @@ inline void validate(const pinhole_camera& c, std::string_view where) {
 }
 
 /// A rigid transform p -> R p + t stored row-major as 3 x 4 floats (R | t); trivially copyable.
+/// Both maps round every product and sum as written (no fused multiply-add on the device), so a
+/// back-projected point, and the voxel it falls in, is bit-identical on disc::host and disc::cuda.
 struct rigid_transform {
   float m[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
   /// R p + t.
   DISC_HD vec3f apply(vec3f p) const {
-    return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3],
-            m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
-            m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
+    const vec3f r = rotate(p);
+    return {detail::add_rn(r.x, m[3]), detail::add_rn(r.y, m[7]), detail::add_rn(r.z, m[11])};
   }
   /// R d (directions and normals).
-  DISC_HD vec3f rotate(vec3f d) const {
-    return {m[0] * d.x + m[1] * d.y + m[2] * d.z, m[4] * d.x + m[5] * d.y + m[6] * d.z,
-            m[8] * d.x + m[9] * d.y + m[10] * d.z};
-  }
+  DISC_HD vec3f rotate(vec3f d) const { return {row(0, d), row(1, d), row(2, d)}; }
   /// t (for a camera-to-world pose: the camera centre in the world).
   DISC_HD vec3f translation() const { return {m[3], m[7], m[11]}; }
+
+ private:
+  DISC_HD float row(int i, vec3f d) const {
+    using detail::add_rn, detail::mul_rn;
+    return add_rn(add_rn(mul_rn(m[4 * i], d.x), mul_rn(m[4 * i + 1], d.y)),
+                  mul_rn(m[4 * i + 2], d.z));
+  }
 };
 
 /// The default tolerance of to_rigid_transform: |R^T R - I| entries, |det R - 1| and the last row.

@@ -58,8 +58,8 @@ DISC_HD inline float noisy_depth(const float* clean, std::size_t i, int w, int h
       edge = true;
       continue;
     }
-    const float d = zn > z0 ? sub(zn, z0) : sub(z0, zn);
-    if (d > mul(c.edge_threshold, z0)) {
+    const float d = zn > z0 ? sub_rn(zn, z0) : sub_rn(z0, zn);
+    if (d > mul_rn(c.edge_threshold, z0)) {
       edge = true;
       if (zn > z0 && d > jump) jump = d, far_z = zn;
     }
@@ -68,15 +68,15 @@ DISC_HD inline float noisy_depth(const float* clean, std::size_t i, int w, int h
   if (edge && unit_float(hash4(seed, frame, i, 0)) < c.edge_hole_probability) return 0.0f;
   float z = z0;
   if (edge && far_z > 0.0f && unit_float(hash4(seed, frame, i, 1)) < c.flying_pixel_probability)
-    z = add(z0, mul(unit_float(hash4(seed, frame, i, 2)), sub(far_z, z0)));
+    z = add_rn(z0, mul_rn(unit_float(hash4(seed, frame, i, 2)), sub_rn(far_z, z0)));
   if (unit_float(hash4(seed, frame, i, 3)) < c.dropout_probability) return 0.0f;
-  const float dz = sub(z, c.sigma_offset);
-  const float sigma = add(c.sigma_base, mul(c.sigma_quadratic, mul(dz, dz)));
-  z = add(z, mul(sigma, irwin_hall4(hash4(seed, frame, i, 4))));
+  const float dz = sub_rn(z, c.sigma_offset);
+  const float sigma = add_rn(c.sigma_base, mul_rn(c.sigma_quadratic, mul_rn(dz, dz)));
+  z = add_rn(z, mul_rn(sigma, irwin_hall4(hash4(seed, frame, i, 4))));
   if (c.disparity_step > 0.0f && z > 0.0f) {
-    const float fb = mul(fx, c.baseline);
-    const float q = std::floor(add(div(div(fb, z), c.disparity_step), 0.5f));
-    z = q > 0.0f ? div(fb, mul(q, c.disparity_step)) : 0.0f;
+    const float fb = mul_rn(fx, c.baseline);
+    const float q = std::floor(add_rn(div_rn(div_rn(fb, z), c.disparity_step), 0.5f));
+    z = q > 0.0f ? div_rn(fb, mul_rn(q, c.disparity_step)) : 0.0f;
   }
   return (z >= c.min_depth && z <= c.max_depth) ? z : 0.0f;
 }

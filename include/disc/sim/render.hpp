@@ -99,16 +99,16 @@ namespace detail {
 /// R d for a camera-to-world pose, rounded as written.
 DISC_HD inline vec3f rotate_rn(const rigid_transform& T, vec3f d) {
   const float* m = T.m;
-  return {add(add(mul(m[0], d.x), mul(m[1], d.y)), mul(m[2], d.z)),
-          add(add(mul(m[4], d.x), mul(m[5], d.y)), mul(m[6], d.z)),
-          add(add(mul(m[8], d.x), mul(m[9], d.y)), mul(m[10], d.z))};
+  return {add_rn(add_rn(mul_rn(m[0], d.x), mul_rn(m[1], d.y)), mul_rn(m[2], d.z)),
+          add_rn(add_rn(mul_rn(m[4], d.x), mul_rn(m[5], d.y)), mul_rn(m[6], d.z)),
+          add_rn(add_rn(mul_rn(m[8], d.x), mul_rn(m[9], d.y)), mul_rn(m[10], d.z))};
 }
 
 /// The world ray of pixel (u, v): origin the camera centre, direction R ray(u, v), so that the
 /// hit parameter is the camera-frame depth.
 DISC_HD inline ray pixel_ray(const pinhole_camera& cam, const rigid_transform& pose, int u, int v) {
-  const vec3f c{div(sub(static_cast<float>(u), cam.cx), cam.fx),
-                div(sub(static_cast<float>(v), cam.cy), cam.fy), 1.0f};
+  const vec3f c{div_rn(sub_rn(static_cast<float>(u), cam.cx), cam.fx),
+                div_rn(sub_rn(static_cast<float>(v), cam.cy), cam.fy), 1.0f};
   return make_ray(pose.translation(), rotate_rn(pose, c));
 }
 

@@ -6,6 +6,7 @@
 
 #include <disc/core/config.hpp>
 #include <disc/core/error.hpp>
+#include <disc/core/exact_arithmetic.hpp>
 #include <disc/core/vec.hpp>
 
 #include <cmath>
@@ -36,31 +37,6 @@ struct aabb {
 };
 
 namespace detail {
-// Floating-point products and sums rounded exactly as written: nvcc would otherwise contract
-// a * b + c into one fma on the device but not on the host, and distances that break ties in
-// nearest queries must be bitwise identical on both backends.
-template <class T>
-DISC_HD inline T mul_rn(T a, T b) noexcept {
-#if defined(__CUDA_ARCH__)
-  if constexpr (std::is_same_v<T, float>)
-    return __fmul_rn(a, b);
-  else
-    return __dmul_rn(a, b);
-#else
-  return a * b;
-#endif
-}
-template <class T>
-DISC_HD inline T add_rn(T a, T b) noexcept {
-#if defined(__CUDA_ARCH__)
-  if constexpr (std::is_same_v<T, float>)
-    return __fadd_rn(a, b);
-  else
-    return __dadd_rn(a, b);
-#else
-  return a + b;
-#endif
-}
 template <class T>
 DISC_HD constexpr T min_of(T a, T b) noexcept {
   return b < a ? b : a;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <disc/core/config.hpp>
+#include <disc/core/exact_arithmetic.hpp>
 #include <disc/core/vec.hpp>
 #include <disc/sim/scene_types.hpp>
 
@@ -12,46 +13,17 @@
 
 namespace disc::sim::detail {
 
-DISC_HD inline float mul(float a, float b) {
-#if defined(__CUDA_ARCH__)
-  return __fmul_rn(a, b);
-#else
-  return a * b;
-#endif
-}
-DISC_HD inline float add(float a, float b) {
-#if defined(__CUDA_ARCH__)
-  return __fadd_rn(a, b);
-#else
-  return a + b;
-#endif
-}
-DISC_HD inline float sub(float a, float b) {
-#if defined(__CUDA_ARCH__)
-  return __fsub_rn(a, b);
-#else
-  return a - b;
-#endif
-}
-DISC_HD inline float div(float a, float b) {
-#if defined(__CUDA_ARCH__)
-  return __fdiv_rn(a, b);
-#else
-  return a / b;
-#endif
-}
-DISC_HD inline float sqrt_rn(float a) {
-#if defined(__CUDA_ARCH__)
-  return __fsqrt_rn(a);
-#else
-  return std::sqrt(a);
-#endif
-}
+using disc::detail::add_rn;
+using disc::detail::div_rn;
+using disc::detail::mul_rn;
+using disc::detail::sqrt_rn;
+using disc::detail::sub_rn;
+
 DISC_HD inline float dot3(vec3f a, vec3f b) {
-  return add(add(mul(a.x, b.x), mul(a.y, b.y)), mul(a.z, b.z));
+  return add_rn(add_rn(mul_rn(a.x, b.x), mul_rn(a.y, b.y)), mul_rn(a.z, b.z));
 }
 DISC_HD inline vec3f sub3(vec3f a, vec3f b) {
-  return {sub(a.x, b.x), sub(a.y, b.y), sub(a.z, b.z)};
+  return {sub_rn(a.x, b.x), sub_rn(a.y, b.y), sub_rn(a.z, b.z)};
 }
 DISC_HD inline float fmin_(float a, float b) {
   return b < a ? b : a;
@@ -66,14 +38,14 @@ struct ray {
 };
 
 DISC_HD inline ray make_ray(vec3f o, vec3f d) {
-  return {o, d, {div(1.0f, d.x), div(1.0f, d.y), div(1.0f, d.z)}};
+  return {o, d, {div_rn(1.0f, d.x), div_rn(1.0f, d.y), div_rn(1.0f, d.z)}};
 }
 
 /// Clips [t0, t1] to the slab [lo, hi] of one axis; false when the interval becomes empty.
 DISC_HD inline bool clip_axis(float o, float d, float inv, float lo, float hi, float& t0,
                               float& t1) {
   if (d == 0.0f) return o >= lo && o <= hi;
-  float a = mul(sub(lo, o), inv), b = mul(sub(hi, o), inv);
+  float a = mul_rn(sub_rn(lo, o), inv), b = mul_rn(sub_rn(hi, o), inv);
   if (a > b) {
     const float tmp = a;
     a = b;
@@ -102,28 +74,28 @@ DISC_HD inline float hit_box(const ray& r, vec3f lo, vec3f hi) {
 
 /// The first t > 0 on a vertical cylinder inscribed in [lo, hi] (side or caps), or no_hit.
 DISC_HD inline float hit_cylinder(const ray& r, vec3f lo, vec3f hi) {
-  const float cx = mul(0.5f, add(lo.x, hi.x)), cy = mul(0.5f, add(lo.y, hi.y));
-  const float rad = mul(0.5f, sub(hi.x, lo.x)), rr = mul(rad, rad);
-  const float ox = sub(r.o.x, cx), oy = sub(r.o.y, cy);
+  const float cx = mul_rn(0.5f, add_rn(lo.x, hi.x)), cy = mul_rn(0.5f, add_rn(lo.y, hi.y));
+  const float rad = mul_rn(0.5f, sub_rn(hi.x, lo.x)), rr = mul_rn(rad, rad);
+  const float ox = sub_rn(r.o.x, cx), oy = sub_rn(r.o.y, cy);
   float best = no_hit;
-  const float a = add(mul(r.d.x, r.d.x), mul(r.d.y, r.d.y));
+  const float a = add_rn(mul_rn(r.d.x, r.d.x), mul_rn(r.d.y, r.d.y));
   if (a > 0.0f) {
     // Closest approach in the xy plane first: far better conditioned than b^2 - ac.
-    const float tc = div(-add(mul(ox, r.d.x), mul(oy, r.d.y)), a);
-    const float lx = add(ox, mul(tc, r.d.x)), ly = add(oy, mul(tc, r.d.y));
-    const float h = sub(rr, add(mul(lx, lx), mul(ly, ly)));
+    const float tc = div_rn(-add_rn(mul_rn(ox, r.d.x), mul_rn(oy, r.d.y)), a);
+    const float lx = add_rn(ox, mul_rn(tc, r.d.x)), ly = add_rn(oy, mul_rn(tc, r.d.y));
+    const float h = sub_rn(rr, add_rn(mul_rn(lx, lx), mul_rn(ly, ly)));
     if (h >= 0.0f) {
-      const float t = sub(tc, sqrt_rn(div(h, a)));
-      const float z = add(r.o.z, mul(t, r.d.z));
+      const float t = sub_rn(tc, sqrt_rn(div_rn(h, a)));
+      const float z = add_rn(r.o.z, mul_rn(t, r.d.z));
       if (t > 0.0f && z >= lo.z && z <= hi.z) best = t;
     }
   }
   if (r.d.z != 0.0f) {
     const bool above = r.o.z > hi.z && r.d.z < 0.0f, below = r.o.z < lo.z && r.d.z > 0.0f;
     if (above || below) {
-      const float t = div(sub(above ? hi.z : lo.z, r.o.z), r.d.z);
-      const float px = add(ox, mul(t, r.d.x)), py = add(oy, mul(t, r.d.y));
-      if (t > 0.0f && t < best && add(mul(px, px), mul(py, py)) <= rr) best = t;
+      const float t = div_rn(sub_rn(above ? hi.z : lo.z, r.o.z), r.d.z);
+      const float px = add_rn(ox, mul_rn(t, r.d.x)), py = add_rn(oy, mul_rn(t, r.d.y));
+      if (t > 0.0f && t < best && add_rn(mul_rn(px, px), mul_rn(py, py)) <= rr) best = t;
     }
   }
   return best;
@@ -131,15 +103,15 @@ DISC_HD inline float hit_cylinder(const ray& r, vec3f lo, vec3f hi) {
 
 /// The first t > 0 on the sphere inscribed in [lo, hi], or no_hit.
 DISC_HD inline float hit_sphere(const ray& r, vec3f lo, vec3f hi) {
-  const vec3f c{mul(0.5f, add(lo.x, hi.x)), mul(0.5f, add(lo.y, hi.y)), mul(0.5f, add(lo.z, hi.z))};
-  const float rad = mul(0.5f, sub(hi.x, lo.x));
+  const vec3f c{mul_rn(0.5f, add_rn(lo.x, hi.x)), mul_rn(0.5f, add_rn(lo.y, hi.y)), mul_rn(0.5f, add_rn(lo.z, hi.z))};
+  const float rad = mul_rn(0.5f, sub_rn(hi.x, lo.x));
   const vec3f oc = sub3(r.o, c);
   const float a = dot3(r.d, r.d);
-  const float tc = div(-dot3(oc, r.d), a);
-  const vec3f l{add(oc.x, mul(tc, r.d.x)), add(oc.y, mul(tc, r.d.y)), add(oc.z, mul(tc, r.d.z))};
-  const float h = sub(mul(rad, rad), dot3(l, l));
+  const float tc = div_rn(-dot3(oc, r.d), a);
+  const vec3f l{add_rn(oc.x, mul_rn(tc, r.d.x)), add_rn(oc.y, mul_rn(tc, r.d.y)), add_rn(oc.z, mul_rn(tc, r.d.z))};
+  const float h = sub_rn(mul_rn(rad, rad), dot3(l, l));
   if (h < 0.0f) return no_hit;
-  const float t = sub(tc, sqrt_rn(div(h, a)));
+  const float t = sub_rn(tc, sqrt_rn(div_rn(h, a)));
   return t > 0.0f ? t : no_hit;
 }
 

@@ -236,7 +236,7 @@ simulated_grid<memory_space_t<P>> mix_grid(const P& policy, view<const std::uint
   for_each_index(policy, channels, [=] DISC_HD(std::size_t c) {
     float s = 0;
     for (std::size_t q = 0; q < patches; ++q)
-      s = add(s, out[q * channels + c]);
+      s = add_rn(s, out[q * channels + c]);
     glob[c] = s;
   });
   for_each_index(policy, 1, [=] DISC_HD(std::size_t) { normalise(glob, channels); });

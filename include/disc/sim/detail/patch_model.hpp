@@ -82,10 +82,10 @@ DISC_HD inline patch_mix patch_weights(std::size_t q, const std::uint32_t* inst,
       }
       ++counts[k], ++total;
     }
-  const float uniform = m.count > 0 ? div(1.0f, static_cast<float>(m.count)) : 0.0f;
+  const float uniform = m.count > 0 ? div_rn(1.0f, static_cast<float>(m.count)) : 0.0f;
   for (int k = 0; k < m.count; ++k) {
-    float w = div(static_cast<float>(counts[k]), static_cast<float>(total));
-    if (m.count > 1) w = add(mul(sub(1.0f, p.bleed), w), mul(p.bleed, uniform));
+    float w = div_rn(static_cast<float>(counts[k]), static_cast<float>(total));
+    if (m.count > 1) w = add_rn(mul_rn(sub_rn(1.0f, p.bleed), w), mul_rn(p.bleed, uniform));
     m.weights[k] = w;
   }
   return m;
@@ -94,10 +94,10 @@ DISC_HD inline patch_mix patch_weights(std::size_t q, const std::uint32_t* inst,
 /// Channel c of patch q before normalisation: view noise plus the weighted table rows.
 DISC_HD inline float mixed_value(const patch_mix& m, std::size_t q, std::uint32_t c,
                                  const float* table, const mix_params& p) {
-  const float noise_scale = div(p.view_noise, sqrt_rn(static_cast<float>(p.channels)));
-  float v = mul(noise_scale, irwin_hall4(hash4(p.seed, p.frame, q, c)));
+  const float noise_scale = div_rn(p.view_noise, sqrt_rn(static_cast<float>(p.channels)));
+  float v = mul_rn(noise_scale, irwin_hall4(hash4(p.seed, p.frame, q, c)));
   for (int k = 0; k < m.count; ++k)
-    v = add(v, mul(m.weights[k], table[std::size_t{m.ids[k]} * p.channels + c]));
+    v = add_rn(v, mul_rn(m.weights[k], table[std::size_t{m.ids[k]} * p.channels + c]));
   return v;
 }
 
@@ -105,10 +105,10 @@ DISC_HD inline float mixed_value(const patch_mix& m, std::size_t q, std::uint32_
 DISC_HD inline void normalise(float* f, std::uint32_t n) {
   float sq = 0;
   for (std::uint32_t c = 0; c < n; ++c)
-    sq = add(sq, mul(f[c], f[c]));
-  const float inv = sq > 0.0f ? div(1.0f, sqrt_rn(sq)) : 0.0f;
+    sq = add_rn(sq, mul_rn(f[c], f[c]));
+  const float inv = sq > 0.0f ? div_rn(1.0f, sqrt_rn(sq)) : 0.0f;
   for (std::uint32_t c = 0; c < n; ++c)
-    f[c] = mul(f[c], inv);
+    f[c] = mul_rn(f[c], inv);
 }
 
 }  // namespace disc::sim::detail

@@ -124,17 +124,17 @@ DISC_HD inline std::uint32_t slot_of(const std::uint32_t* inst, std::size_t i, i
 DISC_HD inline float slot_confidence(std::uint32_t slot, std::uint32_t area, bool split,
                                      const segment_params& p) {
   float c = p.confidence;
-  if (split) c = sub(c, 0.15f);
-  if (area < 4 * p.min_area) c = sub(c, 0.2f);
-  const float jitter = sub(mul(2.0f, unit_float(hash4(p.seed, p.frame, slot, 21))), 1.0f);
-  c = add(c, mul(p.confidence_spread, jitter));
+  if (split) c = sub_rn(c, 0.15f);
+  if (area < 4 * p.min_area) c = sub_rn(c, 0.2f);
+  const float jitter = sub_rn(mul_rn(2.0f, unit_float(hash4(p.seed, p.frame, slot, 21))), 1.0f);
+  c = add_rn(c, mul_rn(p.confidence_spread, jitter));
   return c < 0.05f ? 0.05f : (c > 1.0f ? 1.0f : c);
 }
 
 /// Morphology of one mask: 0 none, 1 erode, 2 dilate.
 DISC_HD inline std::uint32_t morph_mode(std::uint32_t slot, const segment_params& p) {
   const float u = unit_float(hash4(p.seed, p.frame, slot, 22));
-  return u < mul(0.5f, p.morph_probability) ? 1u : (u < p.morph_probability ? 2u : 0u);
+  return u < mul_rn(0.5f, p.morph_probability) ? 1u : (u < p.morph_probability ? 2u : 0u);
 }
 
 /// Pass 7, per pixel: erosion empties boundary pixels of eroding masks; a dilating mask takes

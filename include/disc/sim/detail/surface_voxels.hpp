@@ -62,7 +62,7 @@ DISC_HD inline face_cells face_of(const surface_primitive& p, int face, float s)
 /// The centre of [lo, hi], rounded as written (no fused multiply-adds on the device), like every
 /// distance test here, so that both backends keep exactly the same voxels.
 DISC_HD inline vec3f centre_rn(vec3f lo, vec3f hi) {
-  return {mul(0.5f, add(lo.x, hi.x)), mul(0.5f, add(lo.y, hi.y)), mul(0.5f, add(lo.z, hi.z))};
+  return {mul_rn(0.5f, add_rn(lo.x, hi.x)), mul_rn(0.5f, add_rn(lo.y, hi.y)), mul_rn(0.5f, add_rn(lo.z, hi.z))};
 }
 DISC_HD inline vec3f grown(vec3f v, float e) {
   return {v.x + e, v.y + e, v.z + e};
@@ -92,11 +92,11 @@ DISC_HD inline bool contains(const render_primitive& q, vec3f lo, vec3f hi) {
   const auto kind = static_cast<shape>(q.kind);
   if (kind == shape::box) return true;
   const vec3f c = centre_rn(q.lo, q.hi);
-  const float r = add(mul(0.5f, sub(q.hi.x, q.lo.x)), e);
+  const float r = add_rn(mul_rn(0.5f, sub_rn(q.hi.x, q.lo.x)), e);
   for (int k = 0; k < 8; ++k) {  // a convex solid holds a box when it holds its corners
-    const float dx = sub(k & 1 ? hi.x : lo.x, c.x), dy = sub(k & 2 ? hi.y : lo.y, c.y),
-                dz = kind == shape::sphere ? sub(k & 4 ? hi.z : lo.z, c.z) : 0.0f;
-    if (dot3({dx, dy, dz}, {dx, dy, dz}) > mul(r, r)) return false;
+    const float dx = sub_rn(k & 1 ? hi.x : lo.x, c.x), dy = sub_rn(k & 2 ? hi.y : lo.y, c.y),
+                dz = kind == shape::sphere ? sub_rn(k & 4 ? hi.z : lo.z, c.z) : 0.0f;
+    if (dot3({dx, dy, dz}, {dx, dy, dz}) > mul_rn(r, r)) return false;
   }
   return true;
 }
@@ -145,10 +145,10 @@ DISC_HD inline void cell_distances(const std::int64_t k[3], float s, vec3f c, in
                                    float& dmax) {
   float n2 = 0, f2 = 0;
   for (int ax = 0; ax < dims; ++ax) {
-    const float l = sub(mul(static_cast<float>(k[ax]), s), axis_of(c, ax)),
-                h = sub(mul(static_cast<float>(k[ax] + 1), s), axis_of(c, ax));
+    const float l = sub_rn(mul_rn(static_cast<float>(k[ax]), s), axis_of(c, ax)),
+                h = sub_rn(mul_rn(static_cast<float>(k[ax] + 1), s), axis_of(c, ax));
     const float near = l > 0 ? l : (h < 0 ? -h : 0.0f), far = fmax_(std::abs(l), std::abs(h));
-    n2 = add(n2, mul(near, near)), f2 = add(f2, mul(far, far));
+    n2 = add_rn(n2, mul_rn(near, near)), f2 = add_rn(f2, mul_rn(far, far));
   }
   dmin = sqrt_rn(n2), dmax = sqrt_rn(f2);
 }
@@ -165,16 +165,16 @@ DISC_HD inline std::uint64_t curved_candidate(const surface_primitive& p, std::u
                              cell_of(glo.y, s) + static_cast<std::int64_t>(j / nz % ny),
                              cell_of(glo.z, s) + static_cast<std::int64_t>(j % nz)};
   const vec3f c = centre_rn(p.lo, p.hi);
-  const float r = mul(0.5f, sub(p.hi.x, p.lo.x));
+  const float r = mul_rn(0.5f, sub_rn(p.hi.x, p.lo.x));
   const bool sphere = static_cast<shape>(p.kind) == shape::sphere;
   float dmin = 0, dmax = 0;
   cell_distances(k, s, c, sphere ? 3 : 2, dmin, dmax);
   vec3f a{}, b{};
   clamped_cell(k, s, p.lo, p.hi, a, b);
   bool visible = false;
-  if (dmin <= add(r, e)) {
+  if (dmin <= add_rn(r, e)) {
     const float zlo = static_cast<float>(k[2]) * s, zhi = static_cast<float>(k[2] + 1) * s;
-    const bool side = dmax >= sub(r, e) && zhi >= p.lo.z - e && zlo <= p.hi.z + e;
+    const bool side = dmax >= sub_rn(r, e) && zhi >= p.lo.z - e && zlo <= p.hi.z + e;
     visible = side && !hidden(a, b, p.index, nodes, prims);
     for (int cap = 0; cap < 2 && !sphere && !visible; ++cap) {
       const float z = cap ? p.hi.z : p.lo.z;
@@ -215,15 +215,15 @@ DISC_HD inline std::uint64_t box_candidate(const surface_primitive& p, std::uint
 /// face the ray entered (the axis of the latest slab entry, computed as clip_box does); always
 /// clamped into p's bounds.
 DISC_HD inline vec3f surface_hit(const ray& r, float t, const render_primitive& p) {
-  vec3f q{add(r.o.x, mul(t, r.d.x)), add(r.o.y, mul(t, r.d.y)), add(r.o.z, mul(t, r.d.z))};
+  vec3f q{add_rn(r.o.x, mul_rn(t, r.d.x)), add_rn(r.o.y, mul_rn(t, r.d.y)), add_rn(r.o.z, mul_rn(t, r.d.z))};
   if (static_cast<shape>(p.kind) == shape::box) {
     int best = -1;
     float entry = -no_hit;
     for (int ax = 0; ax < 3; ++ax) {
       const float d = axis_of(r.d, ax), o = axis_of(r.o, ax), inv = axis_of(r.inv, ax);
       if (d == 0.0f) continue;
-      const float lo = mul(sub(axis_of(p.lo, ax), o), inv),
-                  hi = mul(sub(axis_of(p.hi, ax), o), inv);
+      const float lo = mul_rn(sub_rn(axis_of(p.lo, ax), o), inv),
+                  hi = mul_rn(sub_rn(axis_of(p.hi, ax), o), inv);
       const float en = fmin_(lo, hi);
       if (en > entry) entry = en, best = ax;
     }

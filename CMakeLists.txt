@@ -15,6 +15,8 @@ option(DISC_ENABLE_CUDA "Build the CUDA backend's tests, benchmarks and examples
 option(DISC_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(DISC_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(DISC_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+# libFuzzer targets with ASan + UBSan (tests/fuzz, scripts/fuzz.sh); needs Clang.
+option(DISC_BUILD_FUZZERS "Build the libFuzzer targets (Clang only)" OFF)
 
 if(DISC_ENABLE_CUDA)
   if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES AND NOT DEFINED ENV{CUDAARCHS})
@@ -67,7 +69,7 @@ endif()
 
 # disc/io/depth_image.hpp decodes PNG with stb_image (Debian's libstb-dev: header + libstb.so);
 # the tests and examples that read depth images link disc::stb.
-if(DISC_BUILD_TESTS OR DISC_BUILD_EXAMPLES OR DISC_BUILD_BENCH)
+if(DISC_BUILD_TESTS OR DISC_BUILD_EXAMPLES OR DISC_BUILD_BENCH OR DISC_BUILD_FUZZERS)
   find_path(DISC_STB_INCLUDE_DIR stb/stb_image.h REQUIRED)
   find_library(DISC_STB_LIBRARY stb REQUIRED)
   add_library(disc::stb INTERFACE IMPORTED)
@@ -78,6 +80,14 @@ endif()
 if(DISC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DISC_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DISC_BUILD_FUZZERS needs Clang (libFuzzer); configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh does)")
+  endif()
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
 if(DISC_BUILD_BENCH)
   add_subdirectory(bench)

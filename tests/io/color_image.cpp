@@ -9,27 +9,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <string>
 #include <vector>
 
 namespace io_color_image_test {
-
-/// A fresh temp directory, removed with its content at scope exit.
-struct temp_dir {
-  std::filesystem::path path;
-  temp_dir() {
-    static std::mt19937_64 rng{std::random_device{}()};
-    path = std::filesystem::temp_directory_path() / ("disc_io_color_" + std::to_string(rng()));
-    std::filesystem::create_directories(path);
-  }
-  ~temp_dir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  temp_dir(const temp_dir&) = delete;
-  temp_dir& operator=(const temp_dir&) = delete;
-};
 
 inline disc::io::color_image random_image(int w, int h, std::uint64_t seed) {
   disc::io::color_image img{w, h, 3,
@@ -50,7 +33,7 @@ inline void put_bytes(const std::filesystem::path& p, const std::string& s) {
 }
 
 TEST_CASE("color PNG round trips exactly at adversarial sizes", "[io][color]") {
-  temp_dir dir;
+  disc_test::temp_dir dir("disc_io_color_");
   for (auto [w, h] : std::vector<std::pair<int, int>>{{1, 1}, {1, 7}, {7, 1}, {33, 17}, {640, 3}}) {
     const auto img = random_image(w, h, static_cast<std::uint64_t>(w * 1000 + h));
     const auto p = dir.path / "c.png";
@@ -65,7 +48,7 @@ TEST_CASE("color PNG round trips exactly at adversarial sizes", "[io][color]") {
 }
 
 TEST_CASE("color reader expands grey and drops alpha", "[io][color]") {
-  temp_dir dir;
+  disc_test::temp_dir dir("disc_io_color_");
   const std::vector<std::uint8_t> grey{0, 10, 200, 255, 7, 99};
   REQUIRE(stbi_write_png((dir.path / "g.png").string().c_str(), 3, 2, 1, grey.data(), 3) != 0);
   const auto g = disc::io::read_color_image(dir.path / "g.png");
@@ -81,7 +64,7 @@ TEST_CASE("color reader expands grey and drops alpha", "[io][color]") {
 }
 
 TEST_CASE("color JPEG of flat colour blocks decodes within JPEG's error", "[io][color]") {
-  temp_dir dir;
+  disc_test::temp_dir dir("disc_io_color_");
   // 16 x 16 blocks of constant colour (aligned to JPEG's 8 x 8 and 2x chroma subsampling),
   // so the lossy round trip stays within a few levels.
   disc::io::color_image img{64, 32, 3, std::vector<std::uint8_t>(64 * 32 * 3)};
@@ -125,7 +108,7 @@ TEST_CASE("color reader decodes the real Replica and 7-Scenes JPEGs", "[io][colo
 }
 
 TEST_CASE("color reader and writers reject bad files and images naming them", "[io][color]") {
-  temp_dir dir;
+  disc_test::temp_dir dir("disc_io_color_");
   using disc_test::require_disc_error;
   const auto missing = dir.path / "missing.jpg";
   require_disc_error([&] { (void)disc::io::read_color_image(missing); },
@@ -156,7 +139,7 @@ TEST_CASE("color reader and writers reject bad files and images naming them", "[
 }
 
 TEST_CASE("png16 round trips exactly, also through read_depth_png", "[io][png16]") {
-  temp_dir dir;
+  disc_test::temp_dir dir("disc_io_color_");
   // 300 x 300 needs several 64 KiB stored deflate blocks; 1 x 1 and single rows are edges.
   for (auto [w, h] : std::vector<std::pair<int, int>>{{1, 1}, {5, 1}, {1, 9}, {300, 300}}) {
     const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
@@ -181,7 +164,7 @@ TEST_CASE("png16 round trips exactly, also through read_depth_png", "[io][png16]
 }
 
 TEST_CASE("png16 reader rejects 8-bit unless asked, and bad inputs", "[io][png16]") {
-  temp_dir dir;
+  disc_test::temp_dir dir("disc_io_color_");
   using disc_test::require_disc_error;
   const std::vector<std::uint8_t> grey{0, 1, 254, 255};
   const auto p8 = dir.path / "g8.png";

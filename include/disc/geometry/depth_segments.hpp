@@ -5,6 +5,7 @@
 #pragma once
 
 #include <disc/cluster/detail/union_find.hpp>
+#include <disc/core/detail/sorted_search.hpp>
 #include <disc/geometry/normals.hpp>
 
 #include <cmath>
@@ -81,18 +82,8 @@ depth_segmentation<memory_space_t<P>> depth_segments(const P& policy, const pinh
   auto lv = out.labels.view();
   auto rv = view<const std::uint32_t>(roots.view());
   for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
-    const std::uint32_t r = pv[p];
-    std::size_t lo = 0, hi = rv.size();
-    while (lo < hi) {
-      const std::size_t mid = lo + (hi - lo) / 2;
-      if (rv[mid] < r)
-        lo = mid + 1;
-      else
-        hi = mid;
-    }
-    lv[p] = detail::has_normal(nv, p) && lo < rv.size() && rv[lo] == r
-                ? static_cast<std::int32_t>(lo + 1)
-                : 0;
+    const std::size_t at = detail::sorted_find(rv, pv[p]);
+    lv[p] = detail::has_normal(nv, p) && at < rv.size() ? static_cast<std::int32_t>(at + 1) : 0;
   });
   return out;
 }

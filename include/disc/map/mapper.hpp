@@ -12,6 +12,7 @@
 #include <disc/map/detail/apply.hpp>
 #include <disc/map/detail/box_index.hpp>
 #include <disc/map/detail/frame_features.hpp>
+#include <disc/map/detail/region.hpp>
 #include <disc/map/frontend.hpp>
 #include <disc/map/instance_map.hpp>
 #include <disc/map/mapper_config.hpp>
@@ -58,13 +59,19 @@ class mapper {
     st.segments_used = seg.count;
     const auto feats = detail::frame_features(policy_, frame, fe, seg, config_.quality);
     st.time.features_ms = clock.lap();
-    const auto active =
-        index_.candidates(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);
+    const auto pairs =
+        index_.candidate_pairs(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);
+    const auto active = index_.instances_of(policy_, pairs.view());
     st.active = active.size();
     st.time.broad_phase_ms = clock.lap();
     const detail::node_voxels nv{active.view(),    map_.records(),         map_.heap(),
                                  seg.begin.view(), seg.voxel_count.view(), fe.voxels.keys.view()};
-    const auto ov = detail::overlap_pairs(policy_, nv);
+    buffer<std::uint64_t, memory_space> keys;
+    buffer<std::uint32_t, memory_space> owners;
+    const detail::region_pairs rp{pairs.view(), seg.boxes.view(), map_.records(), map_.heap(),
+                                  map_.voxel_size()};
+    detail::region_items(policy_, rp, nv, keys, owners);
+    const auto ov = detail::overlap_pairs(policy_, keys, owners);
     st.overlapping_pairs = ov.size;
     const detail::node_descriptors nd{active.view(), map_.dino().features(), feats.dino.view(),
                                       map_.dino().channels()};
@@ -89,7 +96,10 @@ class mapper {
     finalize_stats st;
     const auto active = map_.alive_ids(policy_);
     const detail::node_voxels nv{active.view(), map_.records(), map_.heap(), {}, {}, {}};
-    const auto ov = detail::overlap_pairs(policy_, nv);
+    buffer<std::uint64_t, memory_space> keys;
+    buffer<std::uint32_t, memory_space> owners;
+    detail::node_items(policy_, nv, keys, owners);
+    const auto ov = detail::overlap_pairs(policy_, keys, owners);
     const detail::node_descriptors nd{
         active.view(), map_.dino().features(), {}, map_.dino().channels()};
     detail::association_rule rule = config_.rule();
@@ -150,7 +160,9 @@ class mapper {
   void apply(const detail::frame_plan<memory_space>& plan, const detail::node_voxels& nv,
              const detail::frame_feature_rows<memory_space>& feats, frame_stats& st) {
     if (plan.nodes.size() == 0) return;
-    const auto cv = detail::gather_component_voxels(policy_, nv, plan, map_.voxel_size());
+    const auto first_new = static_cast<std::uint32_t>(map_.size());
+    const auto cv =
+        detail::gather_component_voxels(policy_, nv, plan, first_new, map_.voxel_size());
     map_.dino_storage().reserve(policy_, map_.size() + plan.new_instances);
     map_.clip_storage().reserve(policy_, map_.size() + plan.new_instances);
     map_.colour_storage().reserve(policy_, map_.size() + plan.new_instances);

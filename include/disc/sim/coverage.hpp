@@ -9,6 +9,7 @@
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/sorted_search.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/geometry/camera.hpp>
@@ -113,9 +114,9 @@ void observe_rays(const P& policy, const ray_grid& g, std::size_t rays, const vo
     voxel_key k;
     if (voxel_of(surface_hit(r, h.t, p), coder.voxel_size, k) != voxel_status::ok) return;
     const std::uint64_t vox = coder.index(k);
-    const std::size_t at = vox == voxel_coder::invalid ? model.size()
-                                                       : sorted_find(model.data(), model.size(),
-                                                                     coder.code(vox, p.instance));
+    const std::size_t at = vox == voxel_coder::invalid
+                               ? model.size()
+                               : disc::detail::sorted_find(model, coder.code(vox, p.instance));
     if (at == model.size())
       atomic_fetch_add(counters[0], 1ull);
     else

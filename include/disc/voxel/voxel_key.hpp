@@ -72,6 +72,8 @@ struct voxel_key {
 
   friend constexpr bool operator==(voxel_key a, voxel_key b) = default;
   friend constexpr auto operator<=>(voxel_key a, voxel_key b) { return a.bits <=> b.bits; }
+  // Spelled out so that kernels (binary searches over sorted keys) need no std::strong_ordering.
+  DISC_HD friend constexpr bool operator<(voxel_key a, voxel_key b) { return a.bits < b.bits; }
 
  private:
   static constexpr std::uint64_t mask = (std::uint64_t{1} << 21) - 1;

@@ -31,8 +31,9 @@ void write_atomically(const std::filesystem::path& path, const char* where, Writ
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
+    const std::string reason = ec.message();
     std::filesystem::remove(tmp, ec);
-    throw error(where, path.string() + ": cannot rename " + tmp.string() + " over it");
+    throw error(where, path.string() + ": cannot rename " + tmp.string() + " over it: " + reason);
   }
 }
 

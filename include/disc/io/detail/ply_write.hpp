@@ -1,15 +1,17 @@
-// Internals of write_ply: the header, the interleaved binary rows and the write-then-rename.
+// Internals of write_ply: the header and the interleaved binary rows, written atomically.
 #pragma once
 
-#include <disc/core/error.hpp>
 #include <disc/core/vec.hpp>
+#include <disc/io/detail/atomic_write.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -46,16 +48,11 @@ void write_ply_rows(std::ofstream& out, std::span<const vec3f> points,
   }
 }
 
-/// Writes header and rows to `tmp`, then renames it over `path`; removes `tmp` on failure.
+/// Writes header and rows to `path` through write_atomically (a failure leaves `path` as it was).
 template <class Column>
 void write_ply_file(const std::filesystem::path& path, std::span<const vec3f> points,
                     const std::vector<Column>& columns) {
-  constexpr const char* where = "disc::io::write_ply";
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    require(static_cast<bool>(out), where, tmp.string() + ": cannot be opened for writing");
+  write_atomically(path, "disc::io::write_ply", [&](std::ofstream& out) {
     out << "ply\nformat binary_little_endian 1.0\ncomment written by disc\nelement vertex "
         << points.size() << "\nproperty float x\nproperty float y\nproperty float z\n";
     for (const Column& c : columns) {
@@ -68,20 +65,7 @@ void write_ply_file(const std::filesystem::path& path, std::span<const vec3f> po
     }
     out << "end_header\n";
     write_ply_rows(out, points, columns);
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw error(where, tmp.string() + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    const std::string reason = ec.message();
-    std::filesystem::remove(tmp, ec);
-    throw error(where, path.string() + ": cannot rename the temporary file into place: " + reason);
-  }
+  });
 }
 
 }  // namespace disc::io::detail

@@ -5,92 +5,16 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/sorted_search.hpp>
 #include <disc/features/feature_bank.hpp>
 #include <disc/features/fusion.hpp>
 #include <disc/map/detail/associate.hpp>
+#include <disc/map/detail/component_voxels.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
 
 namespace disc::detail {
-
-/// The union of two boxes, as a reduction operator.
-struct box_union {
-  DISC_HD aabb<float> operator()(const aabb<float>& a, const aabb<float>& b) const {
-    return merge(a, b);
-  }
-};
-
-/// The first i in sorted[0, n) with sorted[i] >= x.
-DISC_HD inline std::uint32_t lower_index(view<const std::uint32_t> sorted, std::uint32_t x) {
-  std::size_t lo = 0, hi = sorted.size();
-  while (lo < hi) {
-    const std::size_t mid = lo + (hi - lo) / 2;
-    if (sorted[mid] < x)
-      lo = mid + 1;
-    else
-      hi = mid;
-  }
-  return static_cast<std::uint32_t>(lo);
-}
-
-/// The changed components' voxels: unique (survivor, voxel) pairs grouped by survivor.
-template <memory_space M>
-struct component_voxels {
-  buffer<std::uint64_t, M> keys;       ///< voxel key bits
-  buffer<std::uint32_t, M> survivor;   ///< per voxel
-  buffer<std::uint32_t, M> survivors;  ///< unique, ascending
-  buffer<aabb<float>, M> boxes;        ///< per survivor
-  buffer<std::uint32_t, M> start;      ///< per survivor + 1: first voxel
-};
-
-template <class P, class M = memory_space_t<P>>
-component_voxels<M> gather_component_voxels(const P& policy, const node_voxels& nv,
-                                            const frame_plan<M>& plan, float voxel_size) {
-  const std::size_t changed = plan.nodes.size();
-  auto cn = plan.nodes.view();
-  auto sv = plan.survivor.view();
-  buffer<std::uint32_t, M> offsets(policy, changed + 1);
-  const std::size_t total = range_offsets(
-      policy, changed, [=] DISC_HD(std::size_t j) { return nv.size(cn[j]); }, offsets.view());
-  buffer<std::uint64_t, M> keys(policy, total);
-  buffer<std::uint32_t, M> surv(policy, total);
-  auto kv = keys.view();
-  auto uv = surv.view();
-  for_each_range_element(policy, offsets.view(), total,
-                         [=] DISC_HD(std::uint32_t j, std::uint32_t k, std::size_t t) {
-                           kv[t] = nv.at(cn[j], k).bits;
-                           uv[t] = sv[j];
-                         });
-  sort_by_key(policy, keys, surv);
-  sort_by_key(policy, surv, keys);  // stable: voxels stay ascending within a survivor
-  buffer<std::uint32_t, M> keep(policy, total);
-  const std::size_t u = select_indices(policy, total, keep, [=] DISC_HD(std::uint32_t j) {
-    return j == 0 || uv[j] != uv[j - 1] || kv[j] != kv[j - 1];
-  });
-  component_voxels<M> out{buffer<std::uint64_t, M>(policy, u), buffer<std::uint32_t, M>(policy, u),
-                          buffer<std::uint32_t, M>(policy, u), buffer<aabb<float>, M>(policy, u),
-                          buffer<std::uint32_t, M>(policy, u + 1)};
-  gather(policy, keep.view().first(u), keys, out.keys);
-  gather(policy, keep.view().first(u), surv, out.survivor);
-  buffer<aabb<float>, M> cubes(policy, u);
-  auto ck = out.keys.view();
-  auto cb = cubes.view();
-  for_each_index(policy, u, [=] DISC_HD(std::size_t i) {
-    const vec3f lo = voxel_key{ck[i]}.corner(voxel_size);
-    cb[i] = {lo, lo + vec3f{voxel_size, voxel_size, voxel_size}};
-  });
-  const std::size_t r =
-      reduce_by_key(policy, out.survivor, cubes, out.survivors, out.boxes, box_union{});
-  out.survivors.resize(policy, r);
-  out.boxes.resize(policy, r);
-  auto os = out.survivor.view();
-  select_indices(policy, u, out.start.view().first(u),
-                 [=] DISC_HD(std::uint32_t i) { return i == 0 || os[i] != os[i - 1]; });
-  out.start.resize(policy, r + 1);
-  fill(policy, out.start.view().subview(r, 1), static_cast<std::uint32_t>(u));
-  return out;
-}
 
 /// Survivors' observation sums and first and last frames from their members' old records
 /// (a segment counts as one observation in `frame`).

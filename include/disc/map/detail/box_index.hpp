@@ -99,11 +99,11 @@ class box_index {
   template <policy_for<M> P>
   explicit box_index(const P& policy) : pending_(policy, 0) {}
 
-  /// Alive instances whose current box, grown by margin, meets one of the query boxes; sorted,
-  /// unique.
+  /// (instance, query) pairs, as id << 32 | query, ascending and unique, of every alive instance
+  /// whose current box, grown by margin, meets a query box.
   template <policy_for<M> P>
-  buffer<std::uint32_t, M> candidates(const P& policy, view<const instance_record> rec,
-                                      view<const aabb<float>> queries, float margin) const {
+  buffer<std::uint64_t, M> candidate_pairs(const P& policy, view<const instance_record> rec,
+                                           view<const aabb<float>> queries, float margin) const {
     const box_levels_ref r = ref(rec, queries, margin);
     const std::size_t items = r.items();
     buffer<std::uint32_t, M> offsets(policy, items + 1);
@@ -115,15 +115,38 @@ class box_index {
     });
     exclusive_scan(policy, offsets, offsets, std::uint32_t{0});
     const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
-    buffer<std::uint32_t, M> hits(policy, total);
+    buffer<std::uint64_t, M> hits(policy, total);
     auto hv = hits.view();
     for_each_index(policy, items, [=] DISC_HD(std::size_t t) {
       std::uint32_t at = ov[t];
-      r.visit(t, [&](std::uint32_t id) { hv[at++] = id; });
+      const std::uint64_t q = t / (r.levels + 1);
+      r.visit(t, [&](std::uint32_t id) { hv[at++] = std::uint64_t{id} << 32 | q; });
     });
     sort(policy, hits);
     hits.resize(policy, unique(policy, hits));
     return hits;
+  }
+
+  /// The instances of candidate_pairs: sorted, unique.
+  template <policy_for<M> P>
+  buffer<std::uint32_t, M> candidates(const P& policy, view<const instance_record> rec,
+                                      view<const aabb<float>> queries, float margin) const {
+    return instances_of(policy, candidate_pairs(policy, rec, queries, margin).view());
+  }
+
+  /// The distinct instances of ascending (instance, query) pairs.
+  template <policy_for<M> P>
+  static buffer<std::uint32_t, M> instances_of(const P& policy, view<const std::uint64_t> pairs) {
+    buffer<std::uint32_t, M> ids(policy, pairs.size());
+    const std::size_t n = select_indices(policy, pairs.size(), ids, [=] DISC_HD(std::uint32_t i) {
+      return i == 0 || pairs[i] >> 32 != pairs[i - 1] >> 32;
+    });
+    ids.resize(policy, n);
+    auto iv = ids.view();
+    for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+      iv[i] = static_cast<std::uint32_t>(pairs[iv[i]] >> 32);
+    });
+    return ids;
   }
 
   /// Records that `ids` changed (or were created): they join the pending list, which is merged

@@ -1,7 +1,8 @@
 // Exact voxel overlap among a frame's nodes (active instances and new segments) as a sparse
 // product: every node's sorted voxels become (voxel, node) pairs, one radix sort groups them by
 // voxel, each voxel's owners emit their pairs, and a second sort counts the shared voxels of
-// every co-owning pair. Work is O(voxels of the nodes + co-owned pairs), never a loop over pairs.
+// every co-owning pair. Work is O(items + co-owned pairs), never a loop over pairs. The items are
+// either every voxel of the nodes (finalize) or the frame's region of them (region.hpp).
 #pragma once
 
 #include <disc/core.hpp>
@@ -50,17 +51,16 @@ DISC_HD inline std::uint32_t pair_second(std::uint64_t p) {
   return static_cast<std::uint32_t>(p & 0xffffffffu);
 }
 
-/// Groups the nodes' (voxel, node) pairs by voxel; returns the run starts (runs + 1 entries) and
-/// the owners sorted by (voxel, node).
+/// Every voxel of every node as (voxel, node) items, sorted by voxel with owners ascending.
 template <class P, class M = memory_space_t<P>>
-std::size_t owner_runs(const P& policy, const node_voxels& nv, buffer<std::uint32_t, M>& owners,
-                       buffer<std::uint32_t, M>& run_start) {
+void node_items(const P& policy, const node_voxels& nv, buffer<std::uint64_t, M>& keys,
+                buffer<std::uint32_t, M>& owners) {
   const std::uint32_t n = nv.nodes();
   buffer<std::uint32_t, M> offsets(policy, std::size_t{n} + 1);
   const std::size_t total = range_offsets(
       policy, n, [=] DISC_HD(std::size_t i) { return nv.size(static_cast<std::uint32_t>(i)); },
       offsets.view());
-  buffer<std::uint64_t, M> keys(policy, total);
+  keys = buffer<std::uint64_t, M>(policy, total);
   owners = buffer<std::uint32_t, M>(policy, total);
   auto kv = keys.view();
   auto ov = owners.view();
@@ -70,20 +70,20 @@ std::size_t owner_runs(const P& policy, const node_voxels& nv, buffer<std::uint3
                            ov[t] = r;
                          });
   sort_by_key(policy, keys, owners);  // stable: owners ascending within a voxel
-  run_start = buffer<std::uint32_t, M>(policy, total + 1);
-  const std::size_t runs = select_indices(policy, total, run_start, [=] DISC_HD(std::uint32_t j) {
-    return j == 0 || kv[j] != kv[j - 1];
-  });
-  run_start.resize(policy, runs + 1);
-  fill(policy, run_start.view().subview(runs, 1), static_cast<std::uint32_t>(total));
-  return runs;
 }
 
-/// Every pair of nodes sharing a voxel, with the number of voxels shared.
+/// Every pair of nodes sharing a voxel, with the number of voxels shared, from (voxel, node)
+/// items sorted by voxel with owners ascending and unique within a voxel.
 template <class P, class M = memory_space_t<P>>
-node_overlaps<M> overlap_pairs(const P& policy, const node_voxels& nv) {
-  buffer<std::uint32_t, M> owners, run_start;
-  const std::size_t runs = owner_runs(policy, nv, owners, run_start);
+node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& keys,
+                               const buffer<std::uint32_t, M>& owners) {
+  const std::size_t items = keys.size();
+  auto kv = keys.view();
+  buffer<std::uint32_t, M> run_start(policy, items + 1);
+  const std::size_t runs = select_indices(policy, items, run_start, [=] DISC_HD(std::uint32_t j) {
+    return j == 0 || kv[j] != kv[j - 1];
+  });
+  fill(policy, run_start.view().subview(runs, 1), static_cast<std::uint32_t>(items));
   auto rs = run_start.view();
   auto ov = owners.view();
   buffer<std::uint32_t, M> pair_offsets(policy, runs + 1);

@@ -103,12 +103,14 @@ DISC_HD inline float hit_cylinder(const ray& r, vec3f lo, vec3f hi) {
 
 /// The first t > 0 on the sphere inscribed in [lo, hi], or no_hit.
 DISC_HD inline float hit_sphere(const ray& r, vec3f lo, vec3f hi) {
-  const vec3f c{mul_rn(0.5f, add_rn(lo.x, hi.x)), mul_rn(0.5f, add_rn(lo.y, hi.y)), mul_rn(0.5f, add_rn(lo.z, hi.z))};
+  const vec3f c{mul_rn(0.5f, add_rn(lo.x, hi.x)), mul_rn(0.5f, add_rn(lo.y, hi.y)),
+                mul_rn(0.5f, add_rn(lo.z, hi.z))};
   const float rad = mul_rn(0.5f, sub_rn(hi.x, lo.x));
   const vec3f oc = sub3(r.o, c);
   const float a = dot3(r.d, r.d);
   const float tc = div_rn(-dot3(oc, r.d), a);
-  const vec3f l{add_rn(oc.x, mul_rn(tc, r.d.x)), add_rn(oc.y, mul_rn(tc, r.d.y)), add_rn(oc.z, mul_rn(tc, r.d.z))};
+  const vec3f l{add_rn(oc.x, mul_rn(tc, r.d.x)), add_rn(oc.y, mul_rn(tc, r.d.y)),
+                add_rn(oc.z, mul_rn(tc, r.d.z))};
   const float h = sub_rn(mul_rn(rad, rad), dot3(l, l));
   if (h < 0.0f) return no_hit;
   const float t = sub_rn(tc, sqrt_rn(div_rn(h, a)));

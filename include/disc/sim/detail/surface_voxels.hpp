@@ -62,7 +62,8 @@ DISC_HD inline face_cells face_of(const surface_primitive& p, int face, float s)
 /// The centre of [lo, hi], rounded as written (no fused multiply-adds on the device), like every
 /// distance test here, so that both backends keep exactly the same voxels.
 DISC_HD inline vec3f centre_rn(vec3f lo, vec3f hi) {
-  return {mul_rn(0.5f, add_rn(lo.x, hi.x)), mul_rn(0.5f, add_rn(lo.y, hi.y)), mul_rn(0.5f, add_rn(lo.z, hi.z))};
+  return {mul_rn(0.5f, add_rn(lo.x, hi.x)), mul_rn(0.5f, add_rn(lo.y, hi.y)),
+          mul_rn(0.5f, add_rn(lo.z, hi.z))};
 }
 DISC_HD inline vec3f grown(vec3f v, float e) {
   return {v.x + e, v.y + e, v.z + e};
@@ -215,7 +216,8 @@ DISC_HD inline std::uint64_t box_candidate(const surface_primitive& p, std::uint
 /// face the ray entered (the axis of the latest slab entry, computed as clip_box does); always
 /// clamped into p's bounds.
 DISC_HD inline vec3f surface_hit(const ray& r, float t, const render_primitive& p) {
-  vec3f q{add_rn(r.o.x, mul_rn(t, r.d.x)), add_rn(r.o.y, mul_rn(t, r.d.y)), add_rn(r.o.z, mul_rn(t, r.d.z))};
+  vec3f q{add_rn(r.o.x, mul_rn(t, r.d.x)), add_rn(r.o.y, mul_rn(t, r.d.y)),
+          add_rn(r.o.z, mul_rn(t, r.d.z))};
   if (static_cast<shape>(p.kind) == shape::box) {
     int best = -1;
     float entry = -no_hit;
@@ -232,20 +234,6 @@ DISC_HD inline vec3f surface_hit(const ray& r, float t, const render_primitive& 
   for (int ax = 0; ax < 3; ++ax)
     set_axis(q, ax, clampf(axis_of(q, ax), axis_of(p.lo, ax), axis_of(p.hi, ax)));
   return q;
-}
-
-/// The position of x in sorted[0, n), or n when it is absent.
-DISC_HD inline std::size_t sorted_find(const std::uint64_t* sorted, std::size_t n,
-                                       std::uint64_t x) {
-  std::size_t lo = 0, hi = n;
-  while (lo < hi) {
-    const std::size_t mid = lo + (hi - lo) / 2;
-    if (sorted[mid] < x)
-      lo = mid + 1;
-    else
-      hi = mid;
-  }
-  return lo < n && sorted[lo] == x ? lo : n;
 }
 
 }  // namespace disc::sim::detail

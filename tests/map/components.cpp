@@ -1,0 +1,234 @@
+// The mapper's bounded stages against their definitions on seeded random scenes: the frame's
+// region of the active instances (detail::region_items: instance voxels inside paired segment
+// boxes, then segment voxels) and the changed components' voxel sets built by merging
+// (detail::gather_component_voxels: the sorted union of every member's voxels and its box).
+#include "../support/test_support.hpp"
+
+#include <disc/map/detail/component_voxels.hpp>
+#include <disc/map/detail/region.hpp>
+
+#include <algorithm>
+#include <map>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+namespace map_components_test {
+
+using key = disc::voxel_key;
+using box = disc::aabb<float>;
+constexpr float voxel = 0.05f;
+
+/// Voxel sets in CSR form with their cube boxes: instances (records over one heap) and segments.
+struct scene {
+  std::vector<std::vector<key>> instances, segments;
+  std::vector<disc::instance_record> records;
+  std::vector<key> heap, seg_keys;
+  std::vector<std::uint32_t> seg_begin, seg_count;
+  std::vector<box> seg_boxes;
+};
+
+box cubes_of(const std::vector<key>& v) {
+  box b = box::empty();
+  for (const key k : v) {
+    const disc::vec3f lo = k.corner(voxel);
+    b = disc::merge(b, box{lo, lo + disc::vec3f{voxel, voxel, voxel}});
+  }
+  return b;
+}
+
+/// A random blob of voxels around a random centre (negative coordinates included), sorted and
+/// unique; `flat` makes a one-voxel-thick wall, which stresses the slab search.
+std::vector<key> random_set(std::mt19937_64& rng, int max_size, bool flat) {
+  std::uniform_int_distribution<int> c(-12, 12), e(0, 6), n(0, max_size);
+  const int cx = c(rng), cy = c(rng), cz = c(rng), ex = e(rng), ey = e(rng), ez = flat ? 0 : e(rng);
+  std::set<key> s;
+  for (int i = n(rng); i > 0; --i) {
+    std::uniform_int_distribution<int> dx(-ex, ex), dy(-ey, ey), dz(-ez, ez);
+    s.insert(key::pack(cx + dx(rng), cy + dy(rng), cz + dz(rng)));
+  }
+  return {s.begin(), s.end()};
+}
+
+scene random_scene(std::mt19937_64& rng, int instances, int segments) {
+  scene sc;
+  for (int i = 0; i < instances; ++i) {
+    auto v = random_set(rng, 120, i % 3 == 0);
+    if (v.empty()) v.push_back(key::pack(i, 0, 0));
+    disc::instance_record r;
+    r.voxel_begin = static_cast<std::uint32_t>(sc.heap.size());
+    r.voxel_count = static_cast<std::uint32_t>(v.size());
+    r.box = cubes_of(v);
+    r.parent = static_cast<std::uint32_t>(i);
+    r.alive = 1;
+    r.observations = 1;
+    sc.heap.insert(sc.heap.end(), v.begin(), v.end());
+    sc.records.push_back(r);
+    sc.instances.push_back(std::move(v));
+  }
+  for (int s = 0; s < segments; ++s) {
+    auto v = random_set(rng, 60, s % 4 == 1);
+    if (v.empty()) v.push_back(key::pack(0, s, 0));
+    sc.seg_begin.push_back(static_cast<std::uint32_t>(sc.seg_keys.size()));
+    sc.seg_count.push_back(static_cast<std::uint32_t>(v.size()));
+    sc.seg_boxes.push_back(cubes_of(v));
+    sc.seg_keys.insert(sc.seg_keys.end(), v.begin(), v.end());
+    sc.segments.push_back(std::move(v));
+  }
+  return sc;
+}
+
+bool inside(key k, const box& b) {
+  const disc::vec3f lo = k.corner(voxel), c = lo + disc::vec3f{voxel / 2, voxel / 2, voxel / 2};
+  return c.x > b.min.x && c.x < b.max.x && c.y > b.min.y && c.y < b.max.y && c.z > b.min.z
+         && c.z < b.max.z;
+}
+
+/// Device copies of a scene and the node view over `active` instances and every segment.
+template <class P>
+struct device_scene {
+  using M = disc::memory_space_t<P>;
+  disc::buffer<disc::instance_record, M> records;
+  disc::buffer<key, M> heap, seg_keys;
+  disc::buffer<std::uint32_t, M> active, seg_begin, seg_count;
+  disc::buffer<box, M> seg_boxes;
+
+  device_scene(const P& p, const scene& sc, const std::vector<std::uint32_t>& act)
+      : records(disc::to_buffer(p, sc.records)),
+        heap(disc::to_buffer(p, sc.heap)),
+        seg_keys(disc::to_buffer(p, sc.seg_keys)),
+        active(disc::to_buffer(p, act)),
+        seg_begin(disc::to_buffer(p, sc.seg_begin)),
+        seg_count(disc::to_buffer(p, sc.seg_count)),
+        seg_boxes(disc::to_buffer(p, sc.seg_boxes)) {}
+  disc::detail::node_voxels nodes() const {
+    return {active.view(),    records.view(),   heap.view(),
+            seg_begin.view(), seg_count.view(), seg_keys.view()};
+  }
+};
+
+}  // namespace map_components_test
+
+TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment boxes",
+                   "[map][region]", DISC_TEST_POLICIES) {
+  using namespace map_components_test;
+  const auto policy = disc_test::make_policy<TestType>();
+  std::mt19937_64 rng(2026);
+  std::size_t clipped = 0;  // instance items over all rounds: the test must exercise the clip
+  for (int round = 0; round < 40; ++round) {
+    const int n_inst = round == 0 ? 0 : static_cast<int>(rng() % 12) + 1;
+    const int n_seg = round == 1 ? 0 : static_cast<int>(rng() % 8) + 1;
+    const scene sc = random_scene(rng, n_inst, n_seg);
+    std::vector<std::uint64_t> pairs;  // a random subset of the box-intersecting pairs
+    for (int i = 0; i < n_inst; ++i)
+      for (int s = 0; s < n_seg; ++s)
+        if (disc::intersects(sc.records[i].box, sc.seg_boxes[s]) && rng() % 4 != 0)
+          pairs.push_back(std::uint64_t(i) << 32 | std::uint64_t(s));
+    std::vector<std::uint32_t> active;
+    for (const auto p : pairs)
+      if (active.empty() || active.back() != p >> 32) active.push_back(std::uint32_t(p >> 32));
+    std::set<std::pair<std::uint64_t, std::uint32_t>> expect;
+    for (const auto p : pairs) {
+      const auto i = std::uint32_t(p >> 32), s = std::uint32_t(p & 0xffffffffu);
+      const auto node =
+          std::uint32_t(std::lower_bound(active.begin(), active.end(), i) - active.begin());
+      for (const key k : sc.instances[i])
+        if (inside(k, sc.seg_boxes[s])) expect.insert({k.bits, node});
+    }
+    clipped += expect.size();
+    for (std::size_t s = 0; s < sc.segments.size(); ++s)
+      for (const key k : sc.segments[s])
+        expect.insert({k.bits, std::uint32_t(active.size() + s)});
+    const device_scene<TestType> d(policy, sc, active);
+    const auto pairs_dev = disc::to_buffer(policy, pairs);
+    const disc::detail::region_pairs rp{pairs_dev.view(), d.seg_boxes.view(), d.records.view(),
+                                        d.heap.view(), voxel};
+    disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> keys;
+    disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> owners;
+    disc::detail::region_items(policy, rp, d.nodes(), keys, owners);
+    const auto hk = disc::to_host(policy, keys);
+    const auto ho = disc::to_host(policy, owners);
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> got;
+    for (std::size_t j = 0; j < hk.size(); ++j)
+      got.emplace_back(hk[j], ho[j]);
+    CAPTURE(round, n_inst, n_seg, pairs.size());
+    REQUIRE(got
+            == std::vector<std::pair<std::uint64_t, std::uint32_t>>(expect.begin(), expect.end()));
+   }
+  REQUIRE(clipped > 500);
+}
+
+TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[map][region]",
+                   DISC_TEST_POLICIES) {
+  using namespace map_components_test;
+  const auto policy = disc_test::make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  std::mt19937_64 rng(77);
+  std::size_t merged = 0;  // components holding several instances: the merges must be exercised
+  for (int round = 0; round < 40; ++round) {
+    const int n_inst = static_cast<int>(rng() % 10), n_seg = static_cast<int>(rng() % 8);
+    const scene sc = random_scene(rng, n_inst, n_seg);
+    std::vector<std::uint32_t> active;  // a random subset of the instances
+    for (int i = 0; i < n_inst; ++i)
+      if (rng() % 3 != 0) active.push_back(std::uint32_t(i));
+    // Random components over the nodes; the survivor is the smallest instance id, else a new id.
+    const auto a = std::uint32_t(active.size()), nodes = a + std::uint32_t(n_seg);
+    std::vector<std::uint32_t> comp(nodes);
+    for (auto& c : comp)
+      c = std::uint32_t(rng() % (nodes / 2 + 1));
+    const auto first_new = std::uint32_t(n_inst);
+    std::vector<std::uint32_t> changed, survivor;
+    std::vector<std::vector<std::uint32_t>> members(nodes);
+    for (std::uint32_t n = 0; n < nodes; ++n)
+      members[comp[n]].push_back(n);
+    std::uint32_t next_new = first_new;
+    std::vector<std::uint32_t> surv_of(nodes, 0);
+    for (std::uint32_t c = 0; c < nodes; ++c) {
+      const auto& m = members[c];
+      if (m.empty() || (m.size() == 1 && m[0] < a)) continue;  // an untouched instance
+      merged += m.size() >= 2 && m[1] < a;
+      surv_of[c] = m[0] < a ? active[m[0]] : next_new++;
+    }
+    std::map<std::uint32_t, std::set<std::uint64_t>> expect;
+    for (std::uint32_t n = 0; n < nodes; ++n) {
+      const auto& m = members[comp[n]];
+      if (m.size() == 1 && m[0] < a) continue;
+      changed.push_back(n);
+      survivor.push_back(surv_of[comp[n]]);
+      const auto& v = n < a ? sc.instances[active[n]] : sc.segments[n - a];
+      for (const key k : v)
+        expect[surv_of[comp[n]]].insert(k.bits);
+    }
+    const device_scene<TestType> d(policy, sc, active);
+    disc::detail::frame_plan<M> plan;
+    plan.nodes = disc::to_buffer(policy, changed);
+    plan.survivor = disc::to_buffer(policy, survivor);
+    const auto cv =
+        disc::detail::gather_component_voxels(policy, d.nodes(), plan, first_new, voxel);
+    const auto keys = disc::to_host(policy, cv.keys);
+    const auto survivors = disc::to_host(policy, cv.survivors);
+    const auto start = disc::to_host(policy, cv.start);
+    const auto boxes = disc::to_host(policy, cv.boxes);
+    CAPTURE(round, n_inst, n_seg, changed.size());
+    REQUIRE(survivors.size() == expect.size());
+    REQUIRE(start.size() == survivors.size() + 1);
+    std::size_t p = 0;
+    for (const auto& [s, set] : expect) {
+      REQUIRE(survivors[p] == s);
+      const std::vector<std::uint64_t> want(set.begin(), set.end());
+      REQUIRE(std::vector<std::uint64_t>(keys.begin() + start[p], keys.begin() + start[p + 1])
+              == want);
+      std::vector<key> as_keys;
+      for (const auto b : want)
+        as_keys.push_back(key{b});
+      const box wb = cubes_of(as_keys);
+      REQUIRE((boxes[p].min.x == wb.min.x && boxes[p].min.y == wb.min.y
+               && boxes[p].min.z == wb.min.z && boxes[p].max.x == wb.max.x
+               && boxes[p].max.y == wb.max.y && boxes[p].max.z == wb.max.z));
+      ++p;
+    }
+    REQUIRE(start.back() == keys.size());
+  }
+  REQUIRE(merged > 10);
+}

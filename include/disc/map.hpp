@@ -7,5 +7,6 @@
 #include <disc/map/mapper.hpp>
 #include <disc/map/mapper_config.hpp>
 #include <disc/map/query.hpp>
+#include <disc/map/relations.hpp>
 #include <disc/map/serialize.hpp>
 #include <disc/map/voxel_index.hpp>

@@ -41,7 +41,7 @@ box cubes_of(const std::vector<key>& v) {
 /// A random blob of voxels around a random centre (negative coordinates included), sorted and
 /// unique; `flat` makes a one-voxel-thick wall, which stresses the slab search.
 std::vector<key> random_set(std::mt19937_64& rng, int max_size, bool flat) {
-  std::uniform_int_distribution<int> c(-12, 12), e(0, 6), n(0, max_size);
+  std::uniform_int_distribution<int> c(-5, 5), e(0, 6), n(0, max_size);
   const int cx = c(rng), cy = c(rng), cz = c(rng), ex = e(rng), ey = e(rng), ez = flat ? 0 : e(rng);
   std::set<key> s;
   for (int i = n(rng); i > 0; --i) {

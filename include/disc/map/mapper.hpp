@@ -16,6 +16,7 @@
 #include <disc/map/frontend.hpp>
 #include <disc/map/instance_map.hpp>
 #include <disc/map/mapper_config.hpp>
+#include <disc/map/relations.hpp>
 
 #include <chrono>
 #include <cstdint>
@@ -37,7 +38,8 @@ class mapper {
       : policy_(policy),
         config_(config),
         map_(policy, config.frontend.voxel_size, dino_channels, clip_channels),
-        index_(policy) {
+        index_(policy),
+        relations_(policy) {
     validate(config_);
   }
 
@@ -115,6 +117,7 @@ class mapper {
     st.merged = fs.merged;
     st.dropped = detail::drop_small(policy_, map_, config_.min_voxels, config_.min_observations);
     index_.rebuild(policy_, map_.records());
+    relations_.mark_all();  // drops and merges all over the map: recount once, when read
     st.instances = map_.alive_count();
     return st;
   }
@@ -122,6 +125,14 @@ class mapper {
   [[nodiscard]] const instance_map<memory_space>& map() const noexcept { return map_; }
   [[nodiscard]] const mapper_config& config() const noexcept { return config_; }
   [[nodiscard]] const P& policy() const noexcept { return policy_; }
+  /// The relation layer: edges between alive instances that share voxels or touch, with counts,
+  /// current with the map (equal to disc::adjacency(policy, map())). Only the edges of instances
+  /// changed since the last call are recounted, against their neighbours, so the cost follows
+  /// what changed; after finalize() or reset() the first call recounts the whole map.
+  const instance_adjacency<memory_space>& relations() {
+    relations_.refresh(policy_, map_, index_);
+    return relations_.edges();
+  }
   /// Frames integrated so far (the index the next frame gets).
   [[nodiscard]] std::uint32_t frames() const noexcept { return frames_; }
 
@@ -138,6 +149,7 @@ class mapper {
     }
     index_ = detail::box_index<memory_space>(policy_);
     index_.rebuild(policy_, map_.records());
+    relations_.mark_all();
   }
 
  private:
@@ -170,12 +182,18 @@ class mapper {
     detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
     st.associated = detail::count_associated(policy_, nv, plan, map_.size() - plan.new_instances);
     index_.update(policy_, map_.records(), cv.survivors.view());
+    relations_.mark(policy_, cv.survivors.view(), map_.size());
+    buffer<std::uint32_t, memory_space> pick(policy_, plan.nodes.size());
+    const std::size_t nm = detail::merged_nodes(policy_, nv, plan, pick);
+    relations_.mark(policy_, detail::merged_ids(policy_, nv, plan, pick.view().first(nm)).view(),
+                    map_.size());
   }
 
   P policy_;
   mapper_config config_;
   instance_map<memory_space> map_;
   detail::box_index<memory_space> index_;
+  relation_layer<memory_space> relations_;
   std::uint32_t frames_ = 0;
 };
 

@@ -5,6 +5,7 @@
 #include <disc/io/trajectory.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -42,7 +43,7 @@ inline dataset open_replica(const std::filesystem::path& root, const dataset_opt
     if (static_cast<std::size_t>(id) >= poses.size()) {
       detail::source{where, traj}.fail("holds " + std::to_string(poses.size()) + " poses but frame "
                                        + std::to_string(id) + " needs line "
-                                       + std::to_string(id + 1));
+                                       + std::to_string(static_cast<std::uint64_t>(id) + 1));
     }
     frame_info f;
     f.position = c.frames.size();

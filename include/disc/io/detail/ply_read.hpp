@@ -80,6 +80,10 @@ inline vertex_layout find_vertex_layout(const ply_header& h, const source& src) 
     if (p.is_list) {
       if (axis >= 0) src.fail("vertex property '" + p.name + "' is a list, expected a scalar");
     } else if (axis >= 0) {
+      // A second x (y, z) would leave the first neither a coordinate nor an extra column.
+      if (found[static_cast<std::size_t>(axis)]) {
+        src.fail("vertex element declares property '" + p.name + "' twice");
+      }
       layout.xyz[static_cast<std::size_t>(axis)] = i;
       found[static_cast<std::size_t>(axis)] = true;
     } else {

@@ -120,12 +120,37 @@ struct bank_updates {
   buffer<std::uint32_t, M> fused, fused_into, merged, merged_into;
 };
 
+/// The positions j in plan.nodes of instances merged into another, written to `pick`; returns
+/// how many.
+template <class P, class M>
+std::size_t merged_nodes(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
+                         buffer<std::uint32_t, M>& pick) {
+  const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
+  auto cn = plan.nodes.view();
+  auto sv = plan.survivor.view();
+  const auto active = nv.active;
+  return select_indices(policy, plan.nodes.size(), pick, [=] DISC_HD(std::uint32_t j) {
+    return cn[j] < a && active[cn[j]] != sv[j];
+  });
+}
+
+/// The instance ids at positions `at` of plan.nodes.
+template <class P, class M>
+buffer<std::uint32_t, M> merged_ids(const P& policy, const node_voxels& nv,
+                                    const frame_plan<M>& plan, view<const std::uint32_t> at) {
+  buffer<std::uint32_t, M> ids(policy, at.size());
+  auto iv = ids.view();
+  auto cn = plan.nodes.view();
+  const auto active = nv.active;
+  for_each_index(policy, at.size(), [=] DISC_HD(std::size_t i) { iv[i] = active[cn[at[i]]]; });
+  return ids;
+}
+
 template <class P, class M>
 bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
                                   const frame_plan<M>& plan) {
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
   auto cn = plan.nodes.view();
-  auto sv = plan.survivor.view();
   auto nr = plan.new_roots.view();
   bank_updates<M> u{nr, {}, {}, {}, {}};
   buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
@@ -139,16 +164,10 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   u.fused_into = buffer<std::uint32_t, M>(policy, nf);
   gather(policy, pick.view().first(nf), plan.nodes, u.fused);
   gather(policy, pick.view().first(nf), plan.survivor, u.fused_into);
-  const auto active = nv.active;
-  const std::size_t nm =
-      select_indices(policy, plan.nodes.size(), pick,
-                     [=] DISC_HD(std::uint32_t j) { return cn[j] < a && active[cn[j]] != sv[j]; });
-  u.merged = buffer<std::uint32_t, M>(policy, nm);
+  const std::size_t nm = merged_nodes(policy, nv, plan, pick);
+  u.merged = merged_ids(policy, nv, plan, pick.view().first(nm));
   u.merged_into = buffer<std::uint32_t, M>(policy, nm);
-  auto mv = pick.view().first(nm);
-  auto so = u.merged.view();
-  for_each_index(policy, nm, [=] DISC_HD(std::size_t i) { so[i] = active[cn[mv[i]]]; });
-  gather(policy, mv, plan.survivor, u.merged_into);
+  gather(policy, pick.view().first(nm), plan.survivor, u.merged_into);
   return u;
 }
 

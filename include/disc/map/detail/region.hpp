@@ -84,12 +84,13 @@ struct region_pairs {
   }
 };
 
-/// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
-/// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels,
-/// sorted by voxel with owners ascending and unique within a voxel.
+/// The pairs' instance voxels inside their paired boxes as (voxel, instance id), unsorted and
+/// possibly repeated (a voxel inside two boxes of the same instance), written after `reserve`
+/// free leading entries that the caller fills.
 template <class P, class M = memory_space_t<P>>
-void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv,
-                  buffer<std::uint64_t, M>& keys, buffer<std::uint32_t, M>& owners) {
+void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
+                   std::size_t trailing, buffer<std::uint64_t, M>& keys,
+                   buffer<std::uint32_t, M>& owners) {
   buffer<std::uint32_t, M> slab_offsets(policy, rp.pairs.size() + 1);
   const std::size_t slabs = range_offsets(
       policy, rp.pairs.size(), [=] DISC_HD(std::size_t p) { return rp.range(p).slabs(); },
@@ -107,25 +108,39 @@ void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv
   });
   exclusive_scan(policy, at, at, 0u);
   const std::size_t inside = to_host(policy, av.subview(slabs, 1))[0];
+  keys = buffer<std::uint64_t, M>(policy, reserve + inside + trailing);
+  owners = buffer<std::uint32_t, M>(policy, reserve + inside + trailing);
+  auto kv = keys.view().subview(reserve, inside);
+  auto ov = owners.view().subview(reserve, inside);
+  for_each_range_element(policy, so, slabs,
+                         [=] DISC_HD(std::uint32_t p, std::uint32_t k, std::size_t t) {
+                           std::uint32_t w = av[t];
+                           const std::uint32_t id = rp.instance(p);
+                           rp.visit(p, k, [&](voxel_key key) {
+                             kv[w] = key.bits;
+                             ov[w++] = id;
+                           });
+                         });
+}
+
+/// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
+/// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels,
+/// sorted by voxel with owners ascending and unique within a voxel.
+template <class P, class M = memory_space_t<P>>
+void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv,
+                  buffer<std::uint64_t, M>& keys, buffer<std::uint32_t, M>& owners) {
   const auto a = static_cast<std::uint32_t>(nv.active.size());
   buffer<std::uint32_t, M> seg_offsets(policy, nv.seg_begin.size() + 1);
   const std::size_t seg_total = range_offsets(
       policy, nv.seg_begin.size(), [=] DISC_HD(std::size_t s) { return nv.seg_count[s]; },
       seg_offsets.view());
-  keys = buffer<std::uint64_t, M>(policy, inside + seg_total);
-  owners = buffer<std::uint32_t, M>(policy, inside + seg_total);
+  region_voxels(policy, rp, 0, seg_total, keys, owners);
+  const std::size_t inside = keys.size() - seg_total;
   auto kv = keys.view();
   auto ov = owners.view();
   const auto active = nv.active;
-  for_each_range_element(policy, so, slabs,
-                         [=] DISC_HD(std::uint32_t p, std::uint32_t k, std::size_t t) {
-                           std::uint32_t w = av[t];
-                           const std::uint32_t node = lower_index(active, rp.instance(p));
-                           rp.visit(p, k, [&](voxel_key key) {
-                             kv[w] = key.bits;
-                             ov[w++] = node;
-                           });
-                         });
+  for_each_index(policy, inside,
+                 [=] DISC_HD(std::size_t i) { ov[i] = lower_index(active, ov[i]); });
   for_each_range_element(policy, seg_offsets.view(), seg_total,
                          [=] DISC_HD(std::uint32_t s, std::uint32_t k, std::size_t t) {
                            kv[inside + t] = nv.at(a + s, k).bits;

@@ -1,0 +1,48 @@
+// Regression tests of what the fuzz targets (tests/fuzz, docs/reliability.md) found in the map
+// files and the mapper: each input, reduced by hand, and the behaviour it must have.
+#include "scene_support.hpp"
+
+#include <disc/map/serialize.hpp>
+
+#include <filesystem>
+
+namespace map_fuzz_regressions_test {
+using namespace map_scene_test;
+}  // namespace map_fuzz_regressions_test
+
+using namespace map_fuzz_regressions_test;
+
+TEMPLATE_TEST_CASE("fuzz: maps without ids or without voxels save and load", "[map][fuzz]",
+                   DISC_TEST_POLICIES) {
+  // disc_fuzz_map_file, crash-7fe89b46 (the empty-map seed): load_map's byte_reader::get<T>(0)
+  // memcpy's into the null data() of an empty std::vector, which UBSan reports (nonnull-attribute)
+  // though no byte moves. Still suppressed in tests/support/ubsan.supp until
+  // include/disc/map/serialize.hpp skips empty copies; this test then runs clean under
+  // scripts/sanitize.sh with the suppression removed.
+  const auto policy = disc_test::make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  const disc_test::temp_dir dir("disc_fuzz_regression_");
+  const auto file = dir.path / "empty.discmap";
+  const disc::instance_map<M> empty(policy, 0.05f, 4, 3);
+  disc::save_map(policy, empty, 7, file);
+  const auto back = disc::load_map(policy, file);
+  REQUIRE(back.frames == 7);
+  REQUIRE(back.map.size() == 0);
+  REQUIRE(back.map.dino().channels() == 4);
+  // Instances that finalize dropped keep their records but no voxels: ids without voxels.
+  auto cfg = small_config();
+  cfg.min_voxels = 1u << 30;
+  disc::mapper<TestType> m(policy, cfg, channels, channels);
+  const feature_model dino(41, 1), clip(42, 1);
+  const std::vector<box_object> boxes{{{-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.4f}, 1}};
+  const auto f = make_frame(
+      policy, boxes, look_at({1.5f, 0, 0.6f}, {0, 0, 0.2f}), dino, clip, 1,
+      [](int, int, int) { return 1; }, 5);
+  m.integrate(f.input());
+  REQUIRE(m.finalize().instances == 0);
+  disc::save_map(policy, m.map(), m.frames(), file);
+  const auto dropped = disc::load_map(policy, file);
+  REQUIRE(dropped.map.size() == m.map().size());
+  REQUIRE(dropped.map.alive_count() == 0);
+  REQUIRE(dropped.map.voxel_count() == 0);
+}

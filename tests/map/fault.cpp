@@ -189,24 +189,70 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
     std::function<void(frame_in&)> spoil;
   };
   const std::vector<bad_frame> bad{
-      {"DINO channels", [](frame_in& in) { in.dino.channels = channels - 1; }},
-      {"CLIP image size", [](frame_in& in) { in.clip.image_rows = H / 2; }},
-      {"no global embedding", [](frame_in& in) { in.clip.global_embedding = {}; }},
-      {"NaN in the CLIP grid", [&](frame_in& in) { in.clip.features = nan_grid; }},
-      {"NaN pose", [](frame_in& in) { in.camera_to_world(1, 3) = std::nanf(""); }},
-      {"scaled pose", [](frame_in& in) { in.camera_to_world.topLeftCorner<3, 3>() *= 1.1f; }},
-      {"label above the mask count", [&](frame_in& in) { in.masks.labels = bad_labels; }},
-      {"negative label", [&](frame_in& in) { in.masks.labels = negative_labels; }},
-      {"confidence count", [&](frame_in& in) { in.masks.confidence = three_confidences; }},
-      {"mask size", [](frame_in& in) { in.masks.width = W - 1; }},
-      {"depth size", [](frame_in& in) { in.depth.height = H + 1; }},
-      {"camera focal length", [](frame_in& in) { in.camera.fx = 0; }},
-      {"camera size", [](frame_in& in) { in.camera.width = W + 2; }},
-      {"colour size", [&](frame_in& in) { in.colour = short_colour; }},
+      {"DINO channels",
+       [](frame_in& in) {
+         in.dino.channels = channels - 1;
+       }},
+      {"CLIP image size",
+       [](frame_in& in) {
+         in.clip.image_rows = H / 2;
+       }},
+      {"no global embedding",
+       [](frame_in& in) {
+         in.clip.global_embedding = {};
+       }},
+      {"NaN in the CLIP grid",
+       [&](frame_in& in) {
+         in.clip.features = nan_grid;
+       }},
+      {"NaN pose",
+       [](frame_in& in) {
+         in.camera_to_world(1, 3) = std::nanf("");
+       }},
+      {"scaled pose",
+       [](frame_in& in) {
+         in.camera_to_world.topLeftCorner<3, 3>() *= 1.1f;
+       }},
+      {"label above the mask count",
+       [&](frame_in& in) {
+         in.masks.labels = bad_labels;
+       }},
+      {"negative label",
+       [&](frame_in& in) {
+         in.masks.labels = negative_labels;
+       }},
+      {"confidence count",
+       [&](frame_in& in) {
+         in.masks.confidence = three_confidences;
+       }},
+      {"mask size",
+       [](frame_in& in) {
+         in.masks.width = W - 1;
+       }},
+      {"depth size",
+       [](frame_in& in) {
+         in.depth.height = H + 1;
+       }},
+      {"camera focal length",
+       [](frame_in& in) {
+         in.camera.fx = 0;
+       }},
+      {"camera size",
+       [](frame_in& in) {
+         in.camera.width = W + 2;
+       }},
+      {"colour size",
+       [&](frame_in& in) {
+         in.colour = short_colour;
+       }},
       {"uint16 depth scale 0",
-       [&](frame_in& in) { in.depth = disc::depth_view::scaled(raw_depth, W, H, 0.0f); }},
+       [&](frame_in& in) {
+         in.depth = disc::depth_view::scaled(raw_depth, W, H, 0.0f);
+       }},
       {"empty depth range",
-       [&](frame_in& in) { in.depth = disc::depth_view::metres(f1.depth, W, H, 2.0f, 1.0f); }},
+       [&](frame_in& in) {
+         in.depth = disc::depth_view::metres(f1.depth, W, H, 2.0f, 1.0f);
+       }},
   };
   for (const auto& b : bad) {
     INFO("bad frame: " << b.what);
@@ -224,11 +270,9 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
 }
 
 TEST_CASE("allocation failures inside integrate give disc::error and leave the map intact",
-          "[map][fault][!shouldfail]") {
-  // Known to fail (docs/reliability.md, "Findings"): mapper::apply commits the geometry
-  // (detail::apply_geometry) before detail::apply_features and box_index::update allocate, so a
-  // failure there leaves merged instances with stale features, or new instances without bank
-  // rows, and the frame uncounted. Drop [!shouldfail] once integrate is transactional.
+          "[map][fault]") {
+  // Found by this test (docs/reliability.md): integrate used to commit the geometry before the
+  // features and the broad phase allocated; it is transactional now (mapper::apply).
   const disc_test::temp_dir dir("disc_fault_");
   failing_resource resource;
   const disc::host policy(0, &resource);
@@ -254,8 +298,8 @@ TEST_CASE("allocation failures inside integrate give disc::error and leave the m
     resource.disarm();
     if (!message) break;
     INFO("allocation " << k << " failed: " << *message << "; the map now has " << m.map().size()
-                        << " ids, " << m.map().alive_count() << " alive, "
-                        << m.map().dino().size() << " DINO rows");
+                       << " ids, " << m.map().alive_count() << " alive, " << m.map().dino().size()
+                       << " DINO rows");
     REQUIRE(m.frames() == 1);
     REQUIRE(m.map().dino().size() == m.map().size());
     REQUIRE(m.map().clip().size() == m.map().size());
@@ -268,10 +312,9 @@ TEST_CASE("allocation failures inside integrate give disc::error and leave the m
 }
 
 TEST_CASE("allocation failures inside finalize give disc::error and leave the map intact",
-          "[map][fault][!shouldfail]") {
-  // Known to fail (docs/reliability.md, "Findings"): finalize commits its merges and drops
-  // (detail::apply_geometry, detail::drop_small) before box_index::rebuild allocates, so a
-  // failure there throws with the map already finalized. Drop [!shouldfail] with the fix.
+          "[map][fault]") {
+  // Found by this test (docs/reliability.md): finalize used to commit its merges and drops
+  // before the broad phase was rebuilt; the rebuild now runs inside the transaction.
   const disc_test::temp_dir dir("disc_fault_");
   failing_resource resource;
   const disc::host policy(0, &resource);
@@ -300,8 +343,8 @@ TEST_CASE("allocation failures inside finalize give disc::error and leave the ma
     resource.disarm();
     if (!failed) break;
     INFO("allocation " << k << " failed; the map now has " << m.map().size() << " ids, "
-                        << m.map().alive_count() << " alive, " << m.map().voxel_count()
-                        << " voxels");
+                       << m.map().alive_count() << " alive, " << m.map().voxel_count()
+                       << " voxels");
     REQUIRE(first_difference(saved_bytes(policy, m, dir), before) == -1);
   }
   REQUIRE(k > 5);

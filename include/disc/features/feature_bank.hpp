@@ -70,6 +70,61 @@ class feature_bank {
     capacity_ = n;
   }
 
+  /// Rows of some instances and the bank's size, as save_rows took them.
+  struct saved_rows {
+    buffer<std::uint32_t, M> ids;
+    buffer<T, M> features;
+    buffer<float, M> quality, weight;
+    buffer<std::uint32_t, M> count;
+    std::size_t size = 0;
+  };
+  /// The rows of `ids` (those below size()) and size(), for restore_rows to put back. Throws
+  /// `disc::error` on allocation failure (bank unchanged either way).
+  template <policy_for<M> P>
+  saved_rows save_rows(const P& policy, view<const std::uint32_t> ids) const {
+    const std::size_t n_all = size_;
+    saved_rows s{buffer<std::uint32_t, M>(policy, ids.size()), {}, {}, {}, {}, size_};
+    s.ids.resize(policy,
+                 copy_if(policy, ids, s.ids, [=] DISC_HD(std::uint32_t i) { return i < n_all; }));
+    const std::size_t n = s.ids.size(), c = channels_;
+    s.features = buffer<T, M>(policy, n * c);
+    s.quality = buffer<float, M>(policy, n);
+    s.weight = buffer<float, M>(policy, n);
+    s.count = buffer<std::uint32_t, M>(policy, n);
+    auto iv = s.ids.view();
+    auto fv = s.features.view();
+    auto src = features_.view();
+    for_each_index(policy, n * c,
+                   [=] DISC_HD(std::size_t i) { fv[i] = src[std::size_t{iv[i / c]} * c + i % c]; });
+    gather(policy, iv, quality_.view().first(size_), s.quality);
+    gather(policy, iv, weight_.view().first(size_), s.weight);
+    gather(policy, iv, count_.view().first(size_), s.count);
+    return s;
+  }
+  /// Puts rows saved by save_rows back and returns to the size then (rows appended since are
+  /// dropped). Allocates nothing: it is what a failed update runs.
+  template <policy_for<M> P>
+  void restore_rows(const P& policy, const saved_rows& s) {
+    const std::size_t n = s.ids.size(), c = channels_;
+    auto iv = s.ids.view();
+    auto fv = s.features.view();
+    auto qv = s.quality.view();
+    auto wv = s.weight.view();
+    auto cv = s.count.view();
+    auto df = features_.view();
+    auto dq = quality_.view();
+    auto dw = weight_.view();
+    auto dc = count_.view();
+    for_each_index(policy, n * c,
+                   [=] DISC_HD(std::size_t i) { df[std::size_t{iv[i / c]} * c + i % c] = fv[i]; });
+    for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
+      dq[iv[i]] = qv[i];
+      dw[iv[i]] = wv[i];
+      dc[iv[i]] = cv[i];
+    });
+    size_ = s.size;
+  }
+
   /// Appends n = qualities.size() instances with the rows of `features` (n x C, float or T) and
   /// quality = weight = qualities[i], count = 1; returns the index of the first. Throws
   /// `disc::error` ("disc::feature_bank::append: ...") on mismatched sizes, non-finite features,

@@ -152,6 +152,48 @@ class instance_map {
     live_voxels_ = live_voxels;
   }
 
+  /// What a failed update needs to undo itself: the records and bank rows of the ids it may
+  /// change, and the counters. Take it after reserve_more (which may move the heap).
+  struct saved_state {
+    buffer<std::uint32_t, M> ids;
+    buffer<instance_record, M> records;
+    typename feature_bank<M>::saved_rows dino, clip, colour;
+    std::size_t size = 0, alive = 0, heap_used = 0, live_voxels = 0;
+  };
+  /// Saves the state of `ids` (those below size()). Throws disc::error on allocation failure
+  /// (map unchanged either way).
+  template <policy_for<M> P>
+  saved_state save_state(const P& policy, view<const std::uint32_t> ids) const {
+    const std::size_t n_all = size_;
+    saved_state s{buffer<std::uint32_t, M>(policy, ids.size()),
+                  {},
+                  {},
+                  {},
+                  {},
+                  size_,
+                  alive_,
+                  heap_used_,
+                  live_voxels_};
+    s.ids.resize(policy,
+                 copy_if(policy, ids, s.ids, [=] DISC_HD(std::uint32_t i) { return i < n_all; }));
+    s.records = buffer<instance_record, M>(policy, s.ids.size());
+    gather(policy, s.ids.view(), records(), s.records);
+    s.dino = dino_.save_rows(policy, s.ids.view());
+    s.clip = clip_.save_rows(policy, s.ids.view());
+    s.colour = colour_.save_rows(policy, s.ids.view());
+    return s;
+  }
+  /// Returns to a saved state; allocates nothing. Voxels written past the saved heap end are
+  /// garbage again.
+  template <policy_for<M> P>
+  void restore_state(const P& policy, const saved_state& s) {
+    scatter(policy, s.records, s.ids, records_);
+    dino_.restore_rows(policy, s.dino);
+    clip_.restore_rows(policy, s.clip);
+    colour_.restore_rows(policy, s.colour);
+    commit(s.size, s.heap_used, s.alive, s.live_voxels);
+  }
+
   /// Rewrites the heap with the alive instances' voxels only, in id order.
   template <policy_for<M> P>
   void compact(const P& policy) {

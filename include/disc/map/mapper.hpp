@@ -82,7 +82,9 @@ class mapper {
     const auto plan =
         detail::plan_frame(policy_, nv, root.view(), static_cast<std::uint32_t>(map_.size()));
     st.new_instances = plan.new_instances;
-    apply(plan, nv, feats, st);
+    apply(plan, nv, feats, st, false, [&](view<const std::uint32_t> survivors) {
+      index_.update(policy_, map_.records(), survivors);
+    });
     st.time.update_ms = clock.lap();
     st.instances = map_.alive_count();
     st.voxels = map_.voxel_count();
@@ -113,10 +115,15 @@ class mapper {
     const auto plan =
         detail::plan_frame(policy_, nv, root.view(), static_cast<std::uint32_t>(map_.size()));
     frame_stats fs;
-    apply(plan, nv, detail::frame_feature_rows<memory_space>{}, fs);
+    detail::box_index<memory_space> rebuilt(policy_);
+    apply(plan, nv, detail::frame_feature_rows<memory_space>{}, fs, true,
+          [&](view<const std::uint32_t>) {
+            st.dropped =
+                detail::drop_small(policy_, map_, config_.min_voxels, config_.min_observations);
+            rebuilt.rebuild(policy_, map_.records());
+          });
+    index_ = std::move(rebuilt);
     st.merged = fs.merged;
-    st.dropped = detail::drop_small(policy_, map_, config_.min_voxels, config_.min_observations);
-    index_.rebuild(policy_, map_.records());
     relations_.mark_all();  // drops and merges all over the map: recount once, when read
     st.instances = map_.alive_count();
     return st;
@@ -169,24 +176,47 @@ class mapper {
     }
   };
 
-  void apply(const detail::frame_plan<memory_space>& plan, const detail::node_voxels& nv,
-             const detail::frame_feature_rows<memory_space>& feats, frame_stats& st) {
-    if (plan.nodes.size() == 0) return;
+  // Strong exception safety: everything that allocates and may fail comes before the first write,
+  // or is undone from a saved state (the records and bank rows of the ids the plan touches, or
+  // of every id with save_all, and the counters), so a failed call leaves the map as it was.
+  // `then(survivors)` runs inside the transaction, after the plan's writes.
+  template <class Then>
+  void apply(const detail::frame_plan<memory_space>& plan, const detail::node_voxels& old,
+             const detail::frame_feature_rows<memory_space>& feats, frame_stats& st, bool save_all,
+             Then then) {
+    const bool changes = plan.nodes.size() > 0;
+    if (!changes && !save_all) return;
     const auto first_new = static_cast<std::uint32_t>(map_.size());
-    const auto cv =
-        detail::gather_component_voxels(policy_, nv, plan, first_new, map_.voxel_size());
-    map_.dino_storage().reserve(policy_, map_.size() + plan.new_instances);
-    map_.clip_storage().reserve(policy_, map_.size() + plan.new_instances);
-    map_.colour_storage().reserve(policy_, map_.size() + plan.new_instances);
-    st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);
-    detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
-    st.associated = detail::count_associated(policy_, nv, plan, map_.size() - plan.new_instances);
-    index_.update(policy_, map_.records(), cv.survivors.view());
-    relations_.mark(policy_, cv.survivors.view(), map_.size());
-    buffer<std::uint32_t, memory_space> pick(policy_, plan.nodes.size());
-    const std::size_t nm = detail::merged_nodes(policy_, nv, plan, pick);
-    relations_.mark(policy_, detail::merged_ids(policy_, nv, plan, pick.view().first(nm)).view(),
-                    map_.size());
+    const std::size_t grown = map_.size() + plan.new_instances;
+    detail::component_voxels<memory_space> cv;
+    buffer<std::uint32_t, memory_space> touched(policy_, 0);
+    if (changes) {
+      cv = detail::gather_component_voxels(policy_, old, plan, first_new, map_.voxel_size());
+      touched = detail::touched_ids(policy_, old, plan, cv.survivors.view());
+      map_.dino_storage().reserve(policy_, grown);
+      map_.clip_storage().reserve(policy_, grown);
+      map_.colour_storage().reserve(policy_, grown);
+      map_.reserve_more(policy_, plan.new_instances, cv.keys.size());  // may move records, heap
+      relations_.reserve(policy_, grown);
+      st.associated = detail::count_associated(policy_, old, plan, first_new);
+    }
+    detail::node_voxels nv = old;
+    nv.records = map_.records();
+    nv.heap = map_.heap();
+    buffer<std::uint32_t, memory_space> every(policy_, save_all ? map_.size() : 0);
+    sequence(policy_, every, 0u);
+    const auto saved = map_.save_state(policy_, save_all ? every.view() : touched.view());
+    try {
+      if (changes) {
+        st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);
+        detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
+      }
+      then(cv.survivors.view());
+    } catch (...) {
+      map_.restore_state(policy_, saved);
+      throw;
+    }
+    if (changes) relations_.mark(policy_, touched.view(), map_.size());  // allocates nothing
   }
 
   P policy_;

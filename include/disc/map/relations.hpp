@@ -33,10 +33,9 @@ class relation_layer {
   /// Whether a refresh has work to do.
   [[nodiscard]] bool stale() const noexcept { return everything_ || marked_ > 0; }
 
-  /// Marks `ids` (ids below `instances`, the map's size) as changed: O(ids), amortised.
+  /// Makes room for marks of ids below `instances`, so that mark allocates nothing.
   template <policy_for<M> P>
-  void mark(const P& policy, view<const std::uint32_t> ids, std::size_t instances) {
-    if (ids.empty()) return;
+  void reserve(const P& policy, std::size_t instances) {
     if (marks_.size() < instances) {
       std::size_t cap = marks_.size() < 64 ? 64 : marks_.size();
       while (cap < instances)
@@ -46,6 +45,12 @@ class relation_layer {
       copy(policy, marks_.view(), grown.view().first(marks_.size()));
       marks_ = std::move(grown);
     }
+  }
+  /// Marks `ids` (ids below `instances`, the map's size) as changed: O(ids), amortised.
+  template <policy_for<M> P>
+  void mark(const P& policy, view<const std::uint32_t> ids, std::size_t instances) {
+    if (ids.empty()) return;
+    reserve(policy, instances);
     auto mv = marks_.view();
     for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t i) { mv[ids[i]] = 1u; });
     marked_ += ids.size();

@@ -67,7 +67,8 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
         return nv.is_instance(cn[j]) && nv.active[cn[j]] != sv[j] ? 1u : 0u;
       },
       std::size_t{0}, plus{});
-  map.reserve_more(policy, plan.new_instances, u);  // may compact or move: nv is stale now
+  map.reserve_more(policy, plan.new_instances, u);  // may compact or move (a no-op when the
+  // caller reserved first, as disc::mapper does): nv is stale after it
   auto heap = map.heap_storage();
   auto ck = cv.keys.view();
   const std::size_t fresh = map.heap_used();
@@ -143,6 +144,23 @@ buffer<std::uint32_t, M> merged_ids(const P& policy, const node_voxels& nv,
   auto cn = plan.nodes.view();
   const auto active = nv.active;
   for_each_index(policy, at.size(), [=] DISC_HD(std::size_t i) { iv[i] = active[cn[at[i]]]; });
+  return ids;
+}
+
+/// The ids a plan changes: its survivors (new ids included) and the instances merged away;
+/// sorted, unique.
+template <class P, class M>
+buffer<std::uint32_t, M> touched_ids(const P& policy, const node_voxels& nv,
+                                     const frame_plan<M>& plan,
+                                     view<const std::uint32_t> survivors) {
+  buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
+  const std::size_t nm = merged_nodes(policy, nv, plan, pick);
+  const auto merged = merged_ids(policy, nv, plan, pick.view().first(nm));
+  buffer<std::uint32_t, M> ids(policy, survivors.size() + nm);
+  copy(policy, survivors, ids.view().first(survivors.size()));
+  copy(policy, merged.view(), ids.view().subview(survivors.size(), nm));
+  sort(policy, ids);
+  ids.resize(policy, unique(policy, ids));
   return ids;
 }
 

@@ -150,7 +150,8 @@ class box_index {
   }
 
   /// Records that `ids` changed (or were created): they join the pending list, which is merged
-  /// into the trees once it outgrows `base`.
+  /// into the trees once it outgrows `base`. Strong exception safety: on a failed allocation
+  /// the index is as it was.
   template <policy_for<M> P>
   void update(const P& policy, view<const instance_record> rec, view<const std::uint32_t> ids) {
     if (ids.empty()) return;
@@ -159,27 +160,31 @@ class box_index {
     copy(policy, ids, next.view().subview(pending_.size(), ids.size()));
     sort(policy, next);
     next.resize(policy, unique(policy, next));
-    pending_ = std::move(next);
-    if (pending_.size() > base) cascade(policy, rec);
+    if (next.size() > base)
+      cascade(policy, rec, std::move(next));
+    else
+      pending_ = std::move(next);
   }
 
-  /// Rebuilds from scratch over the alive instances of `rec`, in the first level that holds them.
+  /// Rebuilds from scratch over the alive instances of `rec`, in the first level that holds them
+  /// (strong exception safety, as update).
   template <policy_for<M> P>
   void rebuild(const P& policy, view<const instance_record> rec) {
-    levels_.clear();
-    pending_ = buffer<std::uint32_t, M>(policy, 0);
     buffer<std::uint32_t, M> all(policy, rec.size());
     all.resize(policy, select_indices(policy, rec.size(), all,
                                       [=] DISC_HD(std::uint32_t i) { return indexable(rec[i]); }));
-    if (all.size() <= base) {
-      pending_ = std::move(all);
-      return;
+    std::vector<level> levels;
+    levels.reserve(max_box_levels);
+    if (all.size() > base) {
+      std::size_t k = 0;
+      while (capacity(k) < all.size())
+        ++k;
+      levels.resize(k + 1);
+      build_level(policy, rec, levels[k], std::move(all));
+      all = buffer<std::uint32_t, M>(policy, 0);
     }
-    std::size_t k = 0;
-    while (capacity(k) < all.size())
-      ++k;
-    levels_.resize(k + 1);
-    build_level(policy, rec, levels_[k], std::move(all));
+    levels_ = std::move(levels);
+    pending_ = std::move(all);
   }
 
   /// Ids held per level (stale entries included), then the pending list's size.
@@ -219,22 +224,27 @@ class box_index {
     return r;
   }
 
-  /// Moves the pending list up: through every level it overflows together with, into the first
-  /// one that holds the union.
+  /// Moves `carry` (the pending list) up: through every level it overflows together with, into
+  /// the first one that holds the union. Builds first, then commits with moves only.
   template <class P>
-  void cascade(const P& policy, view<const instance_record> rec) {
-    buffer<std::uint32_t, M> carry = std::move(pending_);
-    pending_ = buffer<std::uint32_t, M>(policy, 0);
-    for (std::size_t k = 0;; ++k) {
+  void cascade(const P& policy, view<const instance_record> rec, buffer<std::uint32_t, M> carry) {
+    std::size_t k = 0;
+    for (;; ++k) {
       require(k < std::size_t(max_box_levels), "disc::mapper", "broad phase: too many levels");
-      if (k == levels_.size()) levels_.emplace_back();
-      carry = indexable_union(policy, rec, std::move(carry), levels_[k].ids.view());
-      if (carry.size() <= capacity(k)) {
-        build_level(policy, rec, levels_[k], std::move(carry));
-        return;
-      }
-      levels_[k] = level{};
+      const view<const std::uint32_t> held =
+          k < levels_.size() ? levels_[k].ids.view() : view<const std::uint32_t>{};
+      carry = indexable_union(policy, rec, std::move(carry), held);
+      if (carry.size() <= capacity(k)) break;
     }
+    level built;
+    build_level(policy, rec, built, std::move(carry));
+    buffer<std::uint32_t, M> empty(policy, 0);
+    levels_.reserve(max_box_levels);  // no reallocation below: emplace_back cannot fail
+    if (k == levels_.size()) levels_.emplace_back();
+    for (std::size_t i = 0; i < k; ++i)
+      levels_[i] = level{};
+    levels_[k] = std::move(built);
+    pending_ = std::move(empty);
   }
 
   template <class P>

@@ -3,11 +3,12 @@
 # AddressSanitizer and UndefinedBehaviorSanitizer, and
 # disc_fuzz_make_corpus, which writes the hand-made seed corpora of tests/fuzz/corpus.
 set(disc_fuzz_targets ply xyz npy map_file dataset inference integrate)
-# Every report aborts except UBSan's `null` check, which stays recoverable so that
-# tests/support/ubsan.supp can silence Thrust's null-reference dispatch (UBSAN_OPTIONS sets
-# halt_on_error=1, so any other null report still stops the run).
+# Every report aborts, except that UBSan's `null` and `nonnull-attribute` checks stay recoverable
+# so that tests/support/ubsan.supp can silence the two known reports it lists; UBSAN_OPTIONS sets
+# halt_on_error=1, so any other report of those checks still stops the run.
 set(disc_fuzz_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all
-                         -fsanitize-recover=null -fno-omit-frame-pointer)
+                         -fsanitize-recover=null,nonnull-attribute
+                         -fno-omit-frame-pointer)
 set(disc_ubsan_options
     "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=${PROJECT_SOURCE_DIR}/tests/support/ubsan.supp")
 add_custom_target(disc_fuzzers)

@@ -8,6 +8,7 @@
 
 #include <disc/core/error.hpp>
 
+#include <unistd.h>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -20,7 +21,6 @@
 #include <string_view>
 #include <system_error>
 #include <typeinfo>
-#include <unistd.h>
 #include <vector>
 
 namespace disc_fuzz {

@@ -68,8 +68,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!accepts([&] { g = disc::io::read_inference_frame(out, id, what); }))
     fuzz_fail("a written frame does not read back");
   if (g.width != f.width || g.height != f.height || g.labels != f.labels
-      || !same_bytes(g.confidences, f.confidences) || !same(g.dino, f.dino)
-      || !same(g.clip, f.clip) || !same_bytes(g.clip_global, f.clip_global)) {
+      || !same_bytes(g.confidences, f.confidences) || !same(g.dino, f.dino) || !same(g.clip, f.clip)
+      || !same_bytes(g.clip_global, f.clip_global)) {
     fuzz_fail("a frame changed in a write/read round trip");
   }
   return 0;

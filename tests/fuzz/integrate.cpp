@@ -23,9 +23,9 @@ using disc_fuzz::fuzz_fail;
 using host_mapper = disc::mapper<disc::host>;
 
 /// A value of [lo, hi], or now and then one that breaks things (NaN, infinities, zero, signed
-/// zero, a denormal, huge values).
+/// zero, a denormal, huge values). Exhausted input gives lo.
 float value(FuzzedDataProvider& p, float lo, float hi, int special_one_in = 16) {
-  if (p.ConsumeIntegralInRange<int>(0, special_one_in - 1) == 0) {
+  if (p.ConsumeIntegralInRange<int>(0, special_one_in - 1) == special_one_in - 1) {
     constexpr float specials[] = {std::numeric_limits<float>::quiet_NaN(),
                                   std::numeric_limits<float>::infinity(),
                                   -std::numeric_limits<float>::infinity(),
@@ -39,6 +39,11 @@ float value(FuzzedDataProvider& p, float lo, float hi, int special_one_in = 16) 
     return p.PickValueInArray(specials);
   }
   return lo + (hi - lo) * p.ConsumeProbability<float>();
+}
+
+/// True one time in n (never once the input is exhausted, so short inputs give sane frames).
+bool rarely(FuzzedDataProvider& p, int n) {
+  return p.ConsumeIntegralInRange<int>(0, n - 1) == n - 1;
 }
 
 /// One frame's storage; input() views it.
@@ -70,8 +75,8 @@ struct frame_store {
     f.camera_to_world = pose;
     f.masks = binary ? disc::frame_masks::from_binary(stack, masks, mask_w, mask_h, confidence)
                      : disc::frame_masks::from_labels(labels, masks, mask_w, mask_h, confidence);
-    f.dino = {disc::as_view(grid[0]), {},           grid_rows[0],  grid_cols[0],
-              grid_channels[0],       image_rows[0], image_cols[0]};
+    f.dino = {disc::as_view(grid[0]), {},           grid_rows[0], grid_cols[0], grid_channels[0],
+              image_rows[0],          image_cols[0]};
     f.clip = {disc::as_view(grid[1]), disc::as_view(global), grid_rows[1], grid_cols[1],
               grid_channels[1],       image_rows[1],         image_cols[1]};
     f.colour = disc::as_view(colour);
@@ -120,7 +125,7 @@ frame_store make_frame(FuzzedDataProvider& p, std::uint32_t dino_c, std::uint32_
   frame_store s;
   const int w = p.ConsumeIntegralInRange<int>(1, 16), h = p.ConsumeIntegralInRange<int>(1, 16);
   const auto sized = [&](int v) {  // usually v; now and then off by one or zero
-    switch (p.ConsumeIntegralInRange<int>(0, 31)) {
+    switch (31 - p.ConsumeIntegralInRange<int>(0, 31)) {
       case 0:
         return v + 1;
       case 1:
@@ -131,43 +136,47 @@ frame_store make_frame(FuzzedDataProvider& p, std::uint32_t dino_c, std::uint32_
         return v;
     }
   };
-  s.camera = {value(p, 0.5f * w, 2.0f * w, 32), value(p, 0.5f * w, 2.0f * w, 32),
-              value(p, 0, static_cast<float>(w - 1), 32), value(p, 0, static_cast<float>(h - 1), 32),
-              sized(w), sized(h)};
+  s.camera = {value(p, 0.5f * w, 2.0f * w, 32),
+              value(p, 0.5f * w, 2.0f * w, 32),
+              value(p, 0, static_cast<float>(w - 1), 32),
+              value(p, 0, static_cast<float>(h - 1), 32),
+              sized(w),
+              sized(h)};
   s.depth_w = sized(w);
   s.depth_h = sized(h);
   s.mask_w = sized(w);
   s.mask_h = sized(h);
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  const std::size_t depth_n = p.ConsumeIntegralInRange<int>(0, 31) == 0 ? n + 1 : n;
+  const std::size_t depth_n = rarely(p, 32) ? n + 1 : n;
   // Depth: a tilted plane (segments with real surfaces) or noise, plus special values.
   const bool plane = p.ConsumeBool();
   const float d0 = value(p, 0.3f, 4.0f, 32), du = value(p, -0.1f, 0.1f, 32),
               dv = value(p, -0.1f, 0.1f, 32);
   const int special = p.ConsumeIntegralInRange<int>(2, 64);
-  s.u16 = p.ConsumeIntegralInRange<int>(0, 3) == 0;
+  s.u16 = rarely(p, 4);
   if (s.u16) {
-    constexpr float scales[] = {1000.0f, 5000.0f, 6553.5f, 0.0f, -1.0f, 1e-30f,
-                                std::numeric_limits<float>::quiet_NaN()};
-    s.scale = p.ConsumeIntegralInRange<int>(0, 7) == 0 ? p.PickValueInArray(scales) : 1000.0f;
+    constexpr float scales[] = {
+        1000.0f, 5000.0f, 6553.5f, 0.0f, -1.0f, 1e-30f, std::numeric_limits<float>::quiet_NaN()};
+    s.scale = rarely(p, 8) ? p.PickValueInArray(scales) : 1000.0f;
     s.invalid = p.ConsumeBool() ? 0 : 65535;
     s.depth16.resize(depth_n);
     for (std::size_t i = 0; i < depth_n; ++i) {
       const float z = plane ? d0 + du * static_cast<float>(i % w) + dv * static_cast<float>(i / w)
                             : value(p, 0.2f, 5.0f, 1 << 30);
-      s.depth16[i] = p.ConsumeIntegralInRange<int>(0, special) == 0
+      s.depth16[i] = p.ConsumeIntegralInRange<int>(0, special) == special
                          ? p.ConsumeIntegral<std::uint16_t>()
-                         : static_cast<std::uint16_t>(std::clamp(z * 1000.0f, 0.0f, 65535.0f));
+                         : static_cast<std::uint16_t>(
+                             std::isfinite(z) ? std::clamp(z * 1000.0f, 0.0f, 65535.0f) : 0.0f);
     }
   } else {
     s.depth.resize(depth_n);
     for (std::size_t i = 0; i < depth_n; ++i) {
       const float z = plane ? d0 + du * static_cast<float>(i % w) + dv * static_cast<float>(i / w)
                             : value(p, 0.2f, 5.0f, 1 << 30);
-      s.depth[i] = p.ConsumeIntegralInRange<int>(0, special) == 0 ? value(p, -1, 1, 2) : z;
+      s.depth[i] = p.ConsumeIntegralInRange<int>(0, special) == special ? value(p, -1, 1, 2) : z;
     }
   }
-  if (p.ConsumeIntegralInRange<int>(0, 7) == 0) {
+  if (rarely(p, 8)) {
     s.min_depth = value(p, 0, 2);
     s.max_depth = value(p, 0, 8);
   }
@@ -175,10 +184,10 @@ frame_store make_frame(FuzzedDataProvider& p, std::uint32_t dino_c, std::uint32_
   // Masks: blocks of a label image (a few columns and rows of blocks) or a binary stack of
   // rectangles, plus noise pixels; labels may leave [0, count].
   s.masks = p.ConsumeIntegralInRange<std::uint32_t>(0, 6);
-  s.binary = p.ConsumeIntegralInRange<int>(0, 3) == 0;
-  const std::size_t mask_n = p.ConsumeIntegralInRange<int>(0, 31) == 0 ? n + 1 : n;
+  s.binary = rarely(p, 4);
+  const std::size_t mask_n = rarely(p, 32) ? n + 1 : n;
   if (s.binary) {
-    const std::size_t count = p.ConsumeIntegralInRange<int>(0, 31) == 0 ? s.masks + 1 : s.masks;
+    const std::size_t count = rarely(p, 32) ? s.masks + 1 : s.masks;
     s.stack.assign(count * mask_n, 0);
     for (std::size_t k = 0; k < count; ++k) {
       const int u0 = p.ConsumeIntegralInRange<int>(0, w - 1), u1 = p.ConsumeIntegralInRange(u0, w);
@@ -197,13 +206,13 @@ frame_store make_frame(FuzzedDataProvider& p, std::uint32_t dino_c, std::uint32_
     for (std::size_t i = 0; i < mask_n; ++i) {
       const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
       const int k = std::min(3, u * bu / w) + 4 * std::min(3, v * bv / h);
-      s.labels[i] = p.ConsumeIntegralInRange<int>(0, noise) == 0
+      s.labels[i] = p.ConsumeIntegralInRange<int>(0, noise) == noise
                         ? p.ConsumeIntegral<std::int32_t>()
                         : std::clamp(block[k], 0, static_cast<std::int32_t>(s.masks));
     }
   }
   if (p.ConsumeBool()) {
-    s.confidence.resize(p.ConsumeIntegralInRange<int>(0, 15) == 0 ? s.masks + 1 : s.masks);
+    s.confidence.resize(rarely(p, 16) ? s.masks + 1 : s.masks);
     for (auto& c : s.confidence)
       c = value(p, 0.0f, 1.0f);
   }
@@ -212,21 +221,21 @@ frame_store make_frame(FuzzedDataProvider& p, std::uint32_t dino_c, std::uint32_
   const std::uint32_t channels[2] = {dino_c, clip_c};
   const int grid_special = p.ConsumeIntegralInRange<int>(16, 1 << 16);
   for (int g = 0; g < 2; ++g) {
-    s.grid_rows[g] = p.ConsumeIntegralInRange<std::uint32_t>(0, static_cast<std::uint32_t>(h) + 1);
-    s.grid_cols[g] = p.ConsumeIntegralInRange<std::uint32_t>(0, static_cast<std::uint32_t>(w) + 1);
-    s.grid_channels[g] = p.ConsumeIntegralInRange<int>(0, 31) == 0 ? channels[g] + 1 : channels[g];
+    s.grid_rows[g] = rarely(p, 32) ? 0 : p.ConsumeIntegralInRange<std::uint32_t>(1, h + 1u);
+    s.grid_cols[g] = rarely(p, 32) ? 0 : p.ConsumeIntegralInRange<std::uint32_t>(1, w + 1u);
+    s.grid_channels[g] = rarely(p, 32) ? channels[g] + 1 : channels[g];
     s.image_rows[g] = static_cast<std::uint32_t>(sized(h));
     s.image_cols[g] = static_cast<std::uint32_t>(sized(w));
     std::size_t values = std::size_t{s.grid_rows[g]} * s.grid_cols[g] * s.grid_channels[g];
-    if (p.ConsumeIntegralInRange<int>(0, 31) == 0) ++values;
+    if (rarely(p, 32)) ++values;
     s.grid[g].resize(values);
     for (auto& x : s.grid[g])
       x = value(p, -1, 1, grid_special);
   }
-  s.global.resize(p.ConsumeIntegralInRange<int>(0, 31) == 0 ? 0 : s.grid_channels[1]);
+  s.global.resize(rarely(p, 32) ? 0 : s.grid_channels[1]);
   for (auto& x : s.global)
     x = value(p, -1, 1, grid_special);
-  switch (p.ConsumeIntegralInRange<int>(0, 7)) {
+  switch (7 - p.ConsumeIntegralInRange<int>(0, 7)) {
     case 0:
       s.colour.resize(3 * n + 1);
       break;
@@ -282,8 +291,8 @@ snapshot take(const disc::host& policy, const host_mapper& m) {
   for (const auto& r : rec) {
     s.fields.insert(s.fields.end(), {r.alive ? r.voxel_count : 0u, r.observations, r.first_frame,
                                      r.last_frame, r.parent, r.alive});
-    s.boxes.insert(s.boxes.end(), {r.box.min.x, r.box.min.y, r.box.min.z, r.box.max.x,
-                                   r.box.max.y, r.box.max.z});
+    s.boxes.insert(s.boxes.end(),
+                   {r.box.min.x, r.box.min.y, r.box.min.z, r.box.max.x, r.box.max.y, r.box.max.z});
     if (r.alive)
       for (std::uint32_t k = 0; k < r.voxel_count; ++k)
         s.keys.push_back(heap[r.voxel_begin + k].bits);
@@ -343,14 +352,16 @@ void check_consistent(const disc::host& policy, const host_mapper& m, const char
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace disc_fuzz;
   FuzzedDataProvider p(data, size);
-  const disc::host policy(p.ConsumeIntegralInRange<int>(1, 3));
+  // new_delete_resource, not the caching default: ASan then sees every use after free, and
+  // libFuzzer's leak check is not set off by blocks the cache keeps.
+  const disc::host policy(p.ConsumeIntegralInRange<int>(1, 3), std::pmr::new_delete_resource());
   disc::mapper_config c;
   c.time_stages = false;
   constexpr float voxel_sizes[] = {0.05f, 0.1f, 0.2f, 0.5f, 1e-4f, 1e3f};
   c.frontend.voxel_size = p.PickValueInArray(voxel_sizes);
   c.frontend.stride = p.ConsumeIntegralInRange<int>(1, 3);
   c.frontend.denoise = p.ConsumeBool();
-  c.frontend.dbscan_eps = value(p, 0.01f, 1.0f, 1 << 30);
+  c.frontend.dbscan_eps = 0.01f + p.ConsumeProbability<float>();
   c.frontend.dbscan_min_points = p.ConsumeIntegralInRange<int>(1, 6);
   c.frontend.min_keep_fraction = p.ConsumeBool() ? 0.0 : p.ConsumeProbability<double>();
   c.frontend.filter.min_confidence = p.ConsumeProbability<float>() * 0.5f;
@@ -358,7 +369,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   c.frontend.filter.min_depth_points = p.ConsumeIntegralInRange<std::uint32_t>(0, 8);
   c.frontend.filter.max_bbox_ratio = p.ConsumeBool() ? 1.0 : 2.0 * p.ConsumeProbability<double>();
   c.min_segment_voxels = p.ConsumeIntegralInRange<std::uint32_t>(0, 5);
-  c.candidate_margin = value(p, 0.0f, 0.2f, 1 << 30);
+  c.candidate_margin = 0.2f * p.ConsumeProbability<float>();
   c.assoc_overlap = p.ConsumeProbability<float>();
   c.merge_overlap = p.ConsumeProbability<float>();
   c.final_overlap = p.ConsumeProbability<float>();
@@ -370,7 +381,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint32_t dino_c = p.ConsumeIntegralInRange<std::uint32_t>(1, 4);
   const std::uint32_t clip_c = p.ConsumeIntegralInRange<std::uint32_t>(1, 4);
   std::optional<host_mapper> m;
-  if (!accepts([&] { m.emplace(policy, c, dino_c, clip_c); })) fuzz_fail("a valid config failed");
+  try {
+    m.emplace(policy, c, dino_c, clip_c);
+  } catch (const std::exception& e) {
+    fuzz_fail(std::string("a valid config failed: ") + e.what());
+  }
   const int frames = p.ConsumeIntegralInRange<int>(1, 4);
   Eigen::Matrix4f previous = Eigen::Matrix4f::Identity();
   for (int k = 0; k < frames && p.remaining_bytes() > 0; ++k) {
@@ -389,7 +404,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!accepts([&] { disc::save_map(policy, m->map(), m->frames(), file); }))
     fuzz_fail("save_map failed");
   disc::loaded_map<disc::host_memory> loaded;
-  if (!accepts([&] { loaded = disc::load_map(policy, file); })) fuzz_fail("a saved map is rejected");
+  if (!accepts([&] { loaded = disc::load_map(policy, file); }))
+    fuzz_fail("a saved map is rejected");
   host_mapper again(policy, c, dino_c, clip_c);
   const snapshot saved = take(policy, *m);
   again.reset(std::move(loaded.map), loaded.frames);

@@ -171,10 +171,10 @@ void dataset_seeds() {
   seed("dataset", "replica_colour_nojson.txt",
        joined({std::string("\x00\x03\x02\x03", 4), "000000 000001", traj}));
   seed("dataset", "scannet.txt",
-       joined({std::string("\x01\x03\x02\x01", 4), "2 10",
-               "3 0 1.5 0\n0 3 1 0\n0 0 1 0\n0 0 0 1\n", "4 0 2 0\n0 4 1.5 0\n0 0 1 0\n0 0 0 1\n",
-               pose, "-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf "
-                     "-inf -inf\n"}));
+       joined({std::string("\x01\x03\x02\x01", 4), "2 10", "3 0 1.5 0\n0 3 1 0\n0 0 1 0\n0 0 0 1\n",
+               "4 0 2 0\n0 4 1.5 0\n0 0 1 0\n0 0 0 1\n", pose,
+               "-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf "
+               "-inf -inf\n"}));
   seed("dataset", "7scenes.txt",
        joined({std::string("\x02\x03\x02\x00", 4), "000000 000001", "585 0 320\n0 585 240\n0 0 1\n",
                pose, "1,0,0,0\n0,1,0,0\n0,0,1,0\n0,0,0,1\n"}));

@@ -62,7 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const auto file = scratch() / "in.discmap";
   write_file(file, bytes);
-  const disc::host policy(1);
+  const disc::host policy(1, std::pmr::new_delete_resource());  // ASan sees every block
   disc::loaded_map<disc::host_memory> loaded;
   if (!accepts([&] { loaded = disc::load_map(policy, file); })) return 0;
   const auto& map = loaded.map;

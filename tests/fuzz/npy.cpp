@@ -18,7 +18,8 @@ void typed(const std::filesystem::path& file, const disc::io::npy_array& a) {
   if (ok != expected) fuzz_fail("typed read_npy accepted or refused the wrong dtype");
   if (!ok) return;
   if (d.shape != a.shape || d.values.size() != a.size()) fuzz_fail("typed read lost the shape");
-  if (!widen && std::memcmp(d.values.data(), a.bytes.data(), a.bytes.size()) != 0) {
+  if (!widen && !a.bytes.empty()
+      && std::memcmp(d.values.data(), a.bytes.data(), a.bytes.size()) != 0) {
     fuzz_fail("typed read changed the values");
   }
 }

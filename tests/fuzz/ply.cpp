@@ -34,8 +34,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz_fail("write_ply rejected a cloud read_ply returned");
   }
   disc::io::point_cloud back;
-  if (!accepts([&] { back = disc::io::read_ply(out); })) fuzz_fail("write_ply's file does not read");
-  if (!same_bytes(back.points, cloud.points)) fuzz_fail("points changed in a write/read round trip");
+  if (!accepts([&] { back = disc::io::read_ply(out); }))
+    fuzz_fail("write_ply's file does not read");
+  if (!same_bytes(back.points, cloud.points))
+    fuzz_fail("points changed in a write/read round trip");
   if (back.properties.size() != cloud.properties.size()) fuzz_fail("columns lost in a round trip");
   for (std::size_t i = 0; i < back.properties.size(); ++i) {
     if (back.properties[i].name != cloud.properties[i].name

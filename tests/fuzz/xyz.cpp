@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto out = scratch() / "out.ply";
   if (!accepts([&] { disc::io::write_ply(out, cloud.points); })) fuzz_fail("write_ply failed");
   disc::io::point_cloud back;
-  if (!accepts([&] { back = disc::io::read_ply(out); })) fuzz_fail("write_ply's file does not read");
+  if (!accepts([&] { back = disc::io::read_ply(out); }))
+    fuzz_fail("write_ply's file does not read");
   if (!same_bytes(back.points, cloud.points)) fuzz_fail("points changed in a PLY round trip");
   return 0;
 }

@@ -148,10 +148,10 @@ class file_size_limit {
 
 }  // namespace map_fault_test
 
-using namespace map_fault_test;
 
 TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for byte the same",
                    "[map][fault]", DISC_TEST_POLICIES) {
+  using namespace map_fault_test;
   const auto policy = disc_test::make_policy<TestType>();
   const disc_test::temp_dir dir("disc_fault_");
   disc::mapper<TestType> m(policy, table_config(), channels, channels);
@@ -271,6 +271,7 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
 
 TEST_CASE("allocation failures inside integrate give disc::error and leave the map intact",
           "[map][fault]") {
+  using namespace map_fault_test;
   // Found by this test (docs/reliability.md): integrate used to commit the geometry before the
   // features and the broad phase allocated; it is transactional now (mapper::apply).
   const disc_test::temp_dir dir("disc_fault_");
@@ -313,6 +314,7 @@ TEST_CASE("allocation failures inside integrate give disc::error and leave the m
 
 TEST_CASE("allocation failures inside finalize give disc::error and leave the map intact",
           "[map][fault]") {
+  using namespace map_fault_test;
   // Found by this test (docs/reliability.md): finalize used to commit its merges and drops
   // before the broad phase was rebuilt; the rebuild now runs inside the transaction.
   const disc_test::temp_dir dir("disc_fault_");
@@ -352,6 +354,7 @@ TEST_CASE("allocation failures inside finalize give disc::error and leave the ma
 }
 
 TEST_CASE("an interrupted save never destroys the previous map file", "[map][fault]") {
+  using namespace map_fault_test;
   const disc::host policy;
   const disc_test::temp_dir dir("disc_fault_");
   disc::mapper<disc::host> m(policy, table_config(), channels, channels);

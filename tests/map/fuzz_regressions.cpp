@@ -10,10 +10,10 @@ namespace map_fuzz_regressions_test {
 using namespace map_scene_test;
 }  // namespace map_fuzz_regressions_test
 
-using namespace map_fuzz_regressions_test;
 
 TEMPLATE_TEST_CASE("fuzz: maps without ids or without voxels save and load", "[map][fuzz]",
                    DISC_TEST_POLICIES) {
+  using namespace map_fuzz_regressions_test;
   // disc_fuzz_map_file, crash-7fe89b46 (the empty-map seed): load_map's byte_reader::get<T>(0)
   // memcpy's into the null data() of an empty std::vector, which UBSan reports (nonnull-attribute)
   // though no byte moves. Still suppressed in tests/support/ubsan.supp until

@@ -107,11 +107,12 @@ void round_trip(const std::vector<std::size_t>& shape, std::uint64_t seed) {
   CHECK(a.shape == shape);
   CHECK(a.size() == n);
   REQUIRE(a.bytes.size() == n * sizeof(T));
-  CHECK(std::memcmp(a.bytes.data(), values.data(), a.bytes.size()) == 0);
+  // (memcmp of an empty array's null data() is undefined even for 0 bytes: UBSan reports it.)
+  CHECK((n == 0 || std::memcmp(a.bytes.data(), values.data(), a.bytes.size()) == 0));
   const auto typed = disc::io::read_npy<T>(f.path());
   CHECK(typed.shape == shape);
   REQUIRE(typed.values.size() == n);
-  CHECK(std::memcmp(typed.values.data(), values.data(), n * sizeof(T)) == 0);
+  CHECK((n == 0 || std::memcmp(typed.values.data(), values.data(), n * sizeof(T)) == 0));
   CHECK(a.values<T>().size() == n);
 }
 

@@ -148,7 +148,6 @@ class file_size_limit {
 
 }  // namespace map_fault_test
 
-
 TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for byte the same",
                    "[map][fault]", DISC_TEST_POLICIES) {
   using namespace map_fault_test;

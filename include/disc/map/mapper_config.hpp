@@ -68,6 +68,17 @@ inline void validate(const mapper_config& c) {
   cosine(c.merge_dino, "merge_dino");
   cosine(c.final_dino, "final_dino");
   require(c.frontend.stride >= 1, where, "frontend.stride must be >= 1");
+  // The front end's own settings too, so that a bad one fails here and not on every frame.
+  require(std::isfinite(c.frontend.dbscan_eps) && c.frontend.dbscan_eps > 0, where,
+          "frontend.dbscan_eps must be positive and finite, got "
+              + std::to_string(c.frontend.dbscan_eps));
+  require(c.frontend.dbscan_min_points >= 1, where, "frontend.dbscan_min_points must be >= 1");
+  require(c.frontend.min_keep_fraction >= 0.0 && c.frontend.min_keep_fraction <= 1.0, where,
+          "frontend.min_keep_fraction must lie in [0, 1]");
+  require(!std::isnan(c.frontend.filter.min_confidence), where,
+          "frontend.filter.min_confidence must not be NaN");
+  require(c.frontend.filter.max_bbox_ratio >= 0.0 && c.frontend.filter.max_aspect_ratio >= 0.0,
+          where, "frontend.filter.max_bbox_ratio and max_aspect_ratio must be >= 0 (not NaN)");
 }
 
 /// One RGB-D frame with the caller's model outputs, as views in the policy's memory: depth,

@@ -82,7 +82,7 @@ struct byte_reader {
   std::vector<T> get(std::size_t n) {
     require(n <= (bytes.size() - pos) / sizeof(T), "disc::load_map", file + ": truncated");
     std::vector<T> v(n);
-    std::memcpy(v.data(), bytes.data() + pos, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), bytes.data() + pos, n * sizeof(T));  // data() may be null
     pos += n * sizeof(T);
     return v;
   }

@@ -155,7 +155,7 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
     CAPTURE(round, n_inst, n_seg, pairs.size());
     REQUIRE(got
             == std::vector<std::pair<std::uint64_t, std::uint32_t>>(expect.begin(), expect.end()));
-   }
+  }
   REQUIRE(clipped > 500);
 }
 

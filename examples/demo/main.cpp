@@ -17,6 +17,7 @@
 #include "common/backend.hpp"
 #include "common/cli.hpp"
 #include "common/progress.hpp"
+#include "demo/explain.hpp"
 #include "demo/frames.hpp"
 #include "demo/options.hpp"
 #include "demo/quality.hpp"
@@ -163,27 +164,6 @@ struct quality_report {
   std::size_t gt_pairs = 0, measured_pairs = 0;
 };
 
-/// Which predicted entries and ground-truth ids take part in each matching.
-struct selections {
-  std::vector<std::uint8_t> pred_obj, pred_all, gt_obj, gt_all;
-};
-
-inline selections select(const disc::sim::scene& s, std::size_t radix,
-                         const std::vector<std::int32_t>& label_any) {
-  selections sel{std::vector<std::uint8_t>(label_any.size()),
-                 std::vector<std::uint8_t>(label_any.size(), 1),
-                 std::vector<std::uint8_t>(radix, 0), std::vector<std::uint8_t>(radix, 0)};
-  // Objects (ScanNet's instance protocol): ground truth = the placed objects; predictions = the
-  // instances whose own label is not a structural class.
-  for (std::size_t p = 0; p < label_any.size(); ++p)
-    sel.pred_obj[p] = label_any[p] >= 0 && !disc::sim::is_structural(std::uint32_t(label_any[p]));
-  for (const auto& inst : s.instances) {
-    sel.gt_obj[inst.id] = !disc::sim::is_structural(inst.class_id);
-    sel.gt_all[inst.id] = inst.primitive_count > 0;  // doors are openings, never rendered
-  }
-  return sel;
-}
-
 inline instance_scores score_instances(const predicted_instances& pred, const voxel_coder& coder,
                                        const std::vector<std::uint64_t>& codes,
                                        const std::vector<double>& coverage, const selections& sel) {
@@ -196,7 +176,7 @@ inline instance_scores score_instances(const predicted_instances& pred, const vo
 /// Scores the map against the ground truth.
 template <class P>
 quality_report evaluate(const P& policy, const disc::sim::scene& s, mapped_scene<P>& ms,
-                        const std::vector<double>& coverage) {
+                        const std::vector<double>& coverage, bool explain) {
   const auto& codes = ms.truth.codes();
   const voxel_coder& coder = ms.truth.coder();
   const auto& map = ms.mapper.map();
@@ -212,6 +192,9 @@ quality_report evaluate(const P& policy, const disc::sim::scene& s, mapped_scene
   const auto& measured = ms.measured.codes();
   q.measured_pairs = measured.size();
   q.measured = score_instances(pred, coder, measured, coverage, sel);
+  if (explain)
+    explain_matching(s, pred, overlaps(pred, coder, measured), observed_counts(coder, measured),
+                     coverage, label_any, sel, q.measured.objects);
   const auto cm = semantic_confusion(policy, s, coder, codes, pred, label_obj);
   q.semseg = disc::eval::semseg_scores_of(cm, {disc::eval::protocol::conceptgraphs, structural});
   return q;
@@ -305,7 +288,7 @@ int run(const P& policy, const options& o, const std::string& backend) {
   std::printf("\n");
   const auto coverage = coverage_of(policy, o, s, traj, poses, cam);
   t = clock_type::now();
-  const quality_report q = evaluate(policy, s, ms, coverage);
+  const quality_report q = evaluate(policy, s, ms, coverage, o.explain);
   std::printf(
       "ground truth: %zu observed (voxel, instance) pairs from the clean depth, %zu from "
       "the measured depth; evaluation %.0f ms\n",

@@ -13,7 +13,7 @@ constexpr const char* usage =
     "usage: disc_demo [--floors F] [--rooms R] [--objects K] [--frames N] [--seed S]\n"
     "                 [--noise on|off] [--backend host|cuda|auto] [--output DIR]\n"
     "                 [--width W --height H] [--stride S] [--coverage-stride S]\n"
-    "                 [--snapshot FILE.png]\n"
+    "                 [--snapshot FILE.png] [--explain]\n"
     "Maps a synthetic building (F floors of R rooms with about K objects per room) from N frames\n"
     "of its exploration trajectory and scores the map against the ground truth.\n"
     "Defaults: 2 floors, 10 rooms per floor, 25 objects per room, 2000 frames, seed 1, noise on,\n"
@@ -22,7 +22,8 @@ constexpr const char* usage =
     "unless given (see docs/demo.md). --output DIR writes map.discmap, map.ply (one colour per\n"
     "instance) and frames.csv. --coverage-stride S (default 2): the coverage analysis casts rays\n"
     "through every S-th pixel of every mapped pose. --snapshot FILE.png renders the final map\n"
-    "(the ground floor, below 2.2 m, coloured by instance).\n";
+    "(the ground floor, below 2.2 m, coloured by instance). --explain lists every covered object\n"
+    "that no instance matched, and every unmatched object instance, with their best overlaps.\n";
 
 /// Frames of the default run on the host backend: 2000 frames of the default scene take too
 /// long on a small CPU (docs/demo.md has the measurements).
@@ -41,6 +42,7 @@ struct options {
   int stride = 0;  ///< 0: the backend's default
   int coverage_stride = 2;
   std::string snapshot;
+  bool explain = false;
   bool host_defaults = false;  ///< frames or stride were set to the host's defaults
 };
 
@@ -77,6 +79,8 @@ inline options parse_args(int argc, char** argv) {
         throw usage_error{"--coverage-stride must be in [1, 64]"};
     } else if (arg == "--snapshot")
       o.snapshot = value();
+    else if (arg == "--explain")
+      o.explain = true;
     else if (arg == "--output")
       o.output = value();
     else if (arg == "--backend")

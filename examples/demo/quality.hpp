@@ -69,11 +69,33 @@ inline std::vector<overlap> overlaps(const predicted_instances& pred, const voxe
   return out;
 }
 
+/// Which predicted entries and ground-truth ids take part in each matching.
+struct selections {
+  std::vector<std::uint8_t> pred_obj, pred_all, gt_obj, gt_all;
+};
+
+inline selections select(const disc::sim::scene& s, std::size_t radix,
+                         const std::vector<std::int32_t>& label_any) {
+  selections sel{std::vector<std::uint8_t>(label_any.size()),
+                 std::vector<std::uint8_t>(label_any.size(), 1),
+                 std::vector<std::uint8_t>(radix, 0), std::vector<std::uint8_t>(radix, 0)};
+  // Objects (ScanNet's instance protocol): ground truth = the placed objects; predictions = the
+  // instances whose own label is not a structural class.
+  for (std::size_t p = 0; p < label_any.size(); ++p)
+    sel.pred_obj[p] = label_any[p] >= 0 && !disc::sim::is_structural(std::uint32_t(label_any[p]));
+  for (const auto& inst : s.instances) {
+    sel.gt_obj[inst.id] = !disc::sim::is_structural(inst.class_id);
+    sel.gt_all[inst.id] = inst.primitive_count > 0;  // doors are openings, never rendered
+  }
+  return sel;
+}
+
 /// Instance matching figures over a selection of predicted and ground-truth instances.
 struct match_scores {
   std::size_t predicted = 0, gt = 0, gt_covered = 0;  ///< selected; covered: coverage >= 0.5
   std::size_t matches = 0, matches_covered = 0;
-  double mean_iou = NAN;  ///< over the matches
+  double mean_iou = NAN;               ///< over the matches
+  std::vector<std::int32_t> gt_match;  ///< per ground-truth id: the matched predicted entry or -1
   [[nodiscard]] double precision() const { return predicted ? double(matches) / predicted : NAN; }
   [[nodiscard]] double recall() const {
     return gt_covered ? double(matches_covered) / gt_covered : NAN;
@@ -103,6 +125,7 @@ inline match_scores match_instances(const predicted_instances& pred,
                                     const std::vector<std::uint8_t>& use_gt, double min_iou = 0.5) {
   match_scores s;
   const std::size_t np = pred.ids.size(), ng = use_gt.size();
+  s.gt_match.assign(ng, -1);
   for (std::size_t p = 0; p < np; ++p)
     s.predicted += use_pred[p];
   for (std::size_t g = 0; g < ng; ++g) {
@@ -152,6 +175,7 @@ inline match_scores match_instances(const predicted_instances& pred,
       if (!(iou >= min_iou)) continue;
       ++s.matches;
       s.matches_covered += coverage[cols[static_cast<std::size_t>(k)]] >= 0.5;
+      s.gt_match[cols[static_cast<std::size_t>(k)]] = static_cast<std::int32_t>(rows[r]);
       iou_sum += iou;
     }
   }

@@ -60,6 +60,6 @@ start=$(date +%s)
 # shellcheck disable=SC2086
 cmake --build "$build" -j"$jobs" --target $targets
 built=$(date +%s)
-ctest --test-dir "$build" --output-on-failure -R "^(${regex#|})\$"
+ctest --test-dir "$build" --output-on-failure -j"$jobs" -R "^(${regex#|})\$"
 end=$(date +%s)
 echo "sanitize.sh ($mode): $modules: build $((built - start)) s, tests $((end - built)) s"

@@ -116,6 +116,40 @@ TEMPLATE_TEST_CASE("touching objects with dissimilar DINO features never merge",
   REQUIRE(m.finalize().instances == 2);
 }
 
+TEMPLATE_TEST_CASE("one mask over two dissimilar instances does not weld them", "[map]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  // The box on the table again, first with a mask each (each segment shares boundary voxels with
+  // the other object's instance), then with one mask over both (a segmenter's merge). With the
+  // association gate open, every segment passes it with both instances; the instances fail the
+  // merge gate against each other, so a segment joins its best instance only and never welds
+  // the two together through union-find.
+  const std::vector<box_object> boxes{{{-0.5f, -0.3f, 0.0f}, {0.5f, 0.3f, 0.3f}, 1},
+                                      {{-0.1f, -0.1f, 0.3f}, {0.1f, 0.1f, 0.5f}, 2}};
+  const feature_model dino(5, 2), clip(6, 2);
+  float ab = 0;
+  for (std::uint32_t c = 0; c < channels; ++c)
+    ab += dino.direction[1][c] * dino.direction[2][c];
+  REQUIRE(ab < 0.3f);
+  auto cfg = small_config();
+  cfg.assoc_overlap = 0.0f;  // any shared voxel and any DINO cosine associate
+  cfg.assoc_dino = -1.0f;
+  disc::mapper<TestType> m(policy, cfg, channels, channels);
+  const auto poses = orbit({0, 0, 0.3f}, 1.6f, 6, 0.9f);
+  int k = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const bool merged_mask = i >= 3;
+    const auto f = make_frame(
+        policy, boxes, poses[i], dino, clip, merged_mask ? 1 : 2,
+        [=](int id, int, int) { return merged_mask ? 1 : id; }, 60 + k++);
+    const auto st = m.integrate(f.input());
+    INFO("frame " << i << ": " << describe(st));
+    REQUIRE(st.instances == 2);
+    if (merged_mask) REQUIRE(st.associated == 1);
+  }
+  REQUIRE(m.finalize().instances == 2);
+}
+
 TEMPLATE_TEST_CASE("a low-quality view never replaces a better CLIP feature", "[map]",
                    DISC_TEST_POLICIES) {
   const auto policy = disc_test::make_policy<TestType>();

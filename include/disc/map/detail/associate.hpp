@@ -2,12 +2,19 @@
 // union-find over all of them at once, and the survivor of every changed node. Components do not
 // depend on the order of segments or pairs; a component's survivor is its smallest instance id,
 // or a new id when it holds only segments.
+//
+// A segment that passes the association gate with several instances joins its best one (highest
+// DINO cosine) and only those others whose own descriptors pass the merge gate against it: a
+// mask that covers an object and the wall behind it must not weld the two instances together
+// through union-find.
 #pragma once
 
 #include <disc/cluster/detail/union_find.hpp>
 #include <disc/core.hpp>
+#include <disc/core/exact_arithmetic.hpp>
 #include <disc/map/detail/overlap.hpp>
 
+#include <bit>
 #include <cstdint>
 
 namespace disc::detail {
@@ -35,14 +42,21 @@ struct node_descriptors {
   }
 };
 
+/// Rounded as written, so that both backends take the same gate and best-candidate decisions.
 DISC_HD inline float cosine(const float* a, const float* b, std::uint32_t c) {
   float ab = 0, aa = 0, bb = 0;
   for (std::uint32_t i = 0; i < c; ++i) {
-    ab += a[i] * b[i];
-    aa += a[i] * a[i];
-    bb += b[i] * b[i];
+    ab = add_rn(ab, mul_rn(a[i], b[i]));
+    aa = add_rn(aa, mul_rn(a[i], a[i]));
+    bb = add_rn(bb, mul_rn(b[i], b[i]));
   }
-  return aa > 0 && bb > 0 ? ab / (sqrtf(aa) * sqrtf(bb)) : 0.0f;
+  return aa > 0 && bb > 0 ? div_rn(ab, mul_rn(sqrt_rn(aa), sqrt_rn(bb))) : 0.0f;
+}
+
+/// A key whose unsigned order is the order of the floats (for atomic max over cosines).
+DISC_HD inline std::uint32_t float_order_key(float x) {
+  const auto b = std::bit_cast<std::uint32_t>(x);
+  return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
 }
 
 /// Whether overlapping nodes a < b unite: the larger of the two directional overlap ratios (the
@@ -59,24 +73,60 @@ DISC_HD inline bool unites(const node_voxels& nv, const node_descriptors& nd,
   return cosine(nd.row(a), nd.row(b), nd.channels) >= (assoc ? rule.assoc_dino : rule.merge_dino);
 }
 
+/// Per segment (node - active count): the best instance among those it passes the association
+/// gate with, as (cosine key << 32) | ~node, so that a maximum picks the highest cosine and, among
+/// equal ones, the smallest node; 0 where none passed. `passed[i]`: whether pair i passes its gate.
+template <class P, class M = memory_space_t<P>>
+buffer<std::uint64_t, M> best_instances(const P& policy, const node_voxels& nv,
+                                        const node_descriptors& nd, const association_rule& rule,
+                                        const node_overlaps<M>& ov,
+                                        buffer<std::uint8_t, M>& passed) {
+  const auto a = static_cast<std::uint32_t>(nv.active.size());
+  buffer<std::uint64_t, M> best(policy, nv.nodes() - a);
+  fill(policy, best, std::uint64_t{0});
+  passed = buffer<std::uint8_t, M>(policy, ov.size);
+  auto bv = best.view();
+  auto ok = passed.view();
+  auto pairs = ov.pairs.view();
+  auto shared = ov.shared.view();
+  for_each_index(policy, ov.size, [=] DISC_HD(std::size_t i) {
+    const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
+    ok[i] = unites(nv, nd, rule, x, y, shared[i]) ? 1 : 0;
+    if (!ok[i] || nv.is_instance(x) == nv.is_instance(y)) return;
+    const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
+    const float c = cosine(nd.row(inst), nd.row(seg), nd.channels);
+    atomic_fetch_max(bv[seg - a], (std::uint64_t{float_order_key(c)} << 32) | ~inst);
+  });
+  return best;
+}
+
 /// The frame's components: root[n] per node (the smallest node of its component).
 template <class P, class M = memory_space_t<P>>
 buffer<std::uint32_t, M> unite_nodes(const P& policy, const node_voxels& nv,
                                      const node_descriptors& nd, const association_rule& rule,
                                      const node_overlaps<M>& ov, std::size_t& unions) {
   const std::uint32_t n = nv.nodes();
+  const auto a = static_cast<std::uint32_t>(nv.active.size());
+  buffer<std::uint8_t, M> ok;
+  const auto best = best_instances(policy, nv, nd, rule, ov, ok);
   buffer<std::uint32_t, M> parent(policy, n);
   sequence(policy, parent, 0u);
   buffer<std::uint32_t, M> passed(policy, 1);
   fill(policy, passed, 0u);
   auto pv = parent.view();
   auto pairs = ov.pairs.view();
-  auto shared = ov.shared.view();
+  auto okv = ok.view();
+  auto bv = best.view();
   auto cnt = passed.view();
   for_each_index(policy, ov.size, [=] DISC_HD(std::size_t i) {
-    const std::uint32_t a = pair_first(pairs[i]), b = pair_second(pairs[i]);
-    if (!unites(nv, nd, rule, a, b, shared[i])) return;
-    uf_unite(pv, a, b);
+    if (!okv[i]) return;
+    const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
+    if (nv.is_instance(x) != nv.is_instance(y)) {  // a segment and one of its instances
+      const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
+      const auto b = static_cast<std::uint32_t>(~bv[seg - a]);
+      if (inst != b && cosine(nd.row(inst), nd.row(b), nd.channels) < rule.merge_dino) return;
+    }
+    uf_unite(pv, x, y);
     atomic_fetch_add(cnt[0], 1u);
   });
   uf_flatten(policy, pv);

@@ -36,6 +36,12 @@ inline std::vector<Eigen::Matrix4f> orbit(Eigen::Vector3f centre, float radius, 
   return poses;
 }
 
+/// A box on a table top: they touch along a face and share boundary voxels.
+inline std::vector<box_object> box_on_table() {
+  return {{{-0.5f, -0.3f, 0.0f}, {0.5f, 0.3f, 0.3f}, 1},
+          {{-0.1f, -0.1f, 0.3f}, {0.1f, 0.1f, 0.5f}, 2}};
+}
+
 }  // namespace map_mapper_test
 
 using namespace map_mapper_test;
@@ -97,9 +103,7 @@ TEMPLATE_TEST_CASE("an object split into two masks, then seen whole, merges", "[
 TEMPLATE_TEST_CASE("touching objects with dissimilar DINO features never merge", "[map]",
                    DISC_TEST_POLICIES) {
   const auto policy = disc_test::make_policy<TestType>();
-  // A box on a table top: they touch along a face and share boundary voxels.
-  const std::vector<box_object> boxes{{{-0.5f, -0.3f, 0.0f}, {0.5f, 0.3f, 0.3f}, 1},
-                                      {{-0.1f, -0.1f, 0.3f}, {0.1f, 0.1f, 0.5f}, 2}};
+  const auto boxes = box_on_table();
   const feature_model dino(5, 2), clip(6, 2);
   auto cfg = small_config();
   cfg.merge_overlap = 0.0f;  // only the DINO gate can keep them apart
@@ -124,8 +128,7 @@ TEMPLATE_TEST_CASE("one mask over two dissimilar instances does not weld them", 
   // association gate open, every segment passes it with both instances; the instances fail the
   // merge gate against each other, so a segment joins its best instance only and never welds
   // the two together through union-find.
-  const std::vector<box_object> boxes{{{-0.5f, -0.3f, 0.0f}, {0.5f, 0.3f, 0.3f}, 1},
-                                      {{-0.1f, -0.1f, 0.3f}, {0.1f, 0.1f, 0.5f}, 2}};
+  const auto boxes = box_on_table();
   const feature_model dino(5, 2), clip(6, 2);
   float ab = 0;
   for (std::uint32_t c = 0; c < channels; ++c)
@@ -136,12 +139,11 @@ TEMPLATE_TEST_CASE("one mask over two dissimilar instances does not weld them", 
   cfg.assoc_dino = -1.0f;
   disc::mapper<TestType> m(policy, cfg, channels, channels);
   const auto poses = orbit({0, 0, 0.3f}, 1.6f, 6, 0.9f);
-  int k = 0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const bool merged_mask = i >= 3;
     const auto f = make_frame(
         policy, boxes, poses[i], dino, clip, merged_mask ? 1 : 2,
-        [=](int id, int, int) { return merged_mask ? 1 : id; }, 60 + k++);
+        [=](int id, int, int) { return merged_mask ? 1 : id; }, 60 + i);
     const auto st = m.integrate(f.input());
     INFO("frame " << i << ": " << describe(st));
     REQUIRE(st.instances == 2);

@@ -15,6 +15,7 @@
 #include <disc/map/detail/overlap.hpp>
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 
 namespace disc::detail {
@@ -59,18 +60,19 @@ DISC_HD inline std::uint32_t float_order_key(float x) {
   return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
 }
 
-/// Whether overlapping nodes a < b unite: the larger of the two directional overlap ratios (the
-/// smaller with both_directions, for merges) and the DINO cosine against the pair kind's
-/// thresholds.
-DISC_HD inline bool unites(const node_voxels& nv, const node_descriptors& nd,
-                           const association_rule& rule, std::uint32_t a, std::uint32_t b,
-                           std::uint32_t shared) {
+/// The DINO cosine of overlapping nodes a < b when they unite, NaN when they do not: the larger
+/// of the two directional overlap ratios (the smaller with both_directions, for merges) and the
+/// cosine against the pair kind's thresholds.
+DISC_HD inline float united_cosine(const node_voxels& nv, const node_descriptors& nd,
+                                   const association_rule& rule, std::uint32_t a, std::uint32_t b,
+                                   std::uint32_t shared) {
   const float sa = static_cast<float>(nv.size(a)), sb = static_cast<float>(nv.size(b));
   const bool assoc = nv.is_instance(a) != nv.is_instance(b);
   const bool strict = rule.both_directions && !assoc;
   const float ratio = static_cast<float>(shared) / ((sa < sb) != strict ? sa : sb);
-  if (ratio < (assoc ? rule.assoc_overlap : rule.merge_overlap)) return false;
-  return cosine(nd.row(a), nd.row(b), nd.channels) >= (assoc ? rule.assoc_dino : rule.merge_dino);
+  if (ratio < (assoc ? rule.assoc_overlap : rule.merge_overlap)) return NAN;
+  const float c = cosine(nd.row(a), nd.row(b), nd.channels);
+  return c >= (assoc ? rule.assoc_dino : rule.merge_dino) ? c : NAN;
 }
 
 /// Per segment (node - active count): the best instance among those it passes the association
@@ -91,10 +93,10 @@ buffer<std::uint64_t, M> best_instances(const P& policy, const node_voxels& nv,
   auto shared = ov.shared.view();
   for_each_index(policy, ov.size, [=] DISC_HD(std::size_t i) {
     const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
-    ok[i] = unites(nv, nd, rule, x, y, shared[i]) ? 1 : 0;
+    const float c = united_cosine(nv, nd, rule, x, y, shared[i]);
+    ok[i] = c == c ? 1 : 0;  // not NaN
     if (!ok[i] || nv.is_instance(x) == nv.is_instance(y)) return;
     const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
-    const float c = cosine(nd.row(inst), nd.row(seg), nd.channels);
     atomic_fetch_max(bv[seg - a], (std::uint64_t{float_order_key(c)} << 32) | ~inst);
   });
   return best;

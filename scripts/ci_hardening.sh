@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # CI's hardening step (issue 10): the host tests of the input-facing and core modules under
 # AddressSanitizer + UndefinedBehaviorSanitizer, then every reader's libFuzzer target for a
-# bounded time from its seed corpus. The mapper and simulator modules (map, sim) and the
-# integrate fuzzer take most of an hour on two cores under sanitizers; they run with
-# scripts/sanitize.sh and scripts/fuzz.sh outside CI (docs/reliability.md has their results).
+# bounded time from its seed corpus, frame ingestion (`integrate`) included. The mapper and
+# simulator modules' tests (map, sim) take most of an hour on two cores under sanitizers; they
+# run with scripts/sanitize.sh outside CI (docs/reliability.md has their results).
 #
 #   bash scripts/ci_hardening.sh [FUZZ_SECONDS]   default 30 s per fuzz target
 set -euo pipefail
@@ -19,5 +19,5 @@ start=$(date +%s)
 bash scripts/sanitize.sh core hash voxel io spatial geometry cluster features eval
 echo "ci_hardening: sanitizer tests took $(( $(date +%s) - start )) s"
 start=$(date +%s)
-bash scripts/fuzz.sh "$seconds" ply xyz npy map_file dataset inference
+bash scripts/fuzz.sh "$seconds" ply xyz npy map_file dataset inference integrate
 echo "ci_hardening: fuzzing took $(( $(date +%s) - start )) s"

@@ -50,6 +50,7 @@ constexpr float min_depth = 0.3f, max_depth = 10.0f;
 inline disc::mapper_config demo_config(const options& o) {
   disc::mapper_config c;
   c.frontend.stride = o.stride;
+  if (o.min_voxel_hits > 0) c.min_voxel_hits = static_cast<std::uint16_t>(o.min_voxel_hits);
   return c;
 }
 
@@ -275,10 +276,10 @@ int run(const P& policy, const options& o, const std::string& backend) {
   policy.synchronize();
   const double finalize_ms = ms_since(t);
   std::printf(
-      "mapped %zu frames in %.1f s (%.2f fps overall); finalize: %zu merged, %zu dropped, "
-      "%zu instances (%.0f ms)\n",
+      "mapped %zu frames in %.1f s (%.2f fps overall); finalize: %zu merged, %zu voxels pruned, "
+      "%zu dropped, %zu instances (%.0f ms)\n",
       poses.size(), loop_ms / 1000, 1000.0 * double(poses.size()) / loop_ms, fin.merged,
-      fin.dropped, fin.instances, finalize_ms);
+      fin.pruned_voxels, fin.dropped, fin.instances, finalize_ms);
   print_timing(ms.rows);
   ms.device.sample();
   std::printf("peak memory: host %.0f MiB (VmHWM)", host_peak_mib());

@@ -13,7 +13,7 @@ constexpr const char* usage =
     "usage: disc_demo [--floors F] [--rooms R] [--objects K] [--frames N] [--seed S]\n"
     "                 [--noise on|off] [--backend host|cuda|auto] [--output DIR]\n"
     "                 [--width W --height H] [--stride S] [--coverage-stride S]\n"
-    "                 [--snapshot FILE.png] [--explain]\n"
+    "                 [--snapshot FILE.png] [--explain] [--min-voxel-hits N]\n"
     "Maps a synthetic building (F floors of R rooms with about K objects per room) from N frames\n"
     "of its exploration trajectory and scores the map against the ground truth.\n"
     "Defaults: 2 floors, 10 rooms per floor, 25 objects per room, 2000 frames, seed 1, noise on,\n"
@@ -23,7 +23,9 @@ constexpr const char* usage =
     "instance) and frames.csv. --coverage-stride S (default 2): the coverage analysis casts rays\n"
     "through every S-th pixel of every mapped pose. --snapshot FILE.png renders the final map\n"
     "(the ground floor, below 2.2 m, coloured by instance). --explain lists every covered object\n"
-    "that no instance matched, and every unmatched object instance, with their best overlaps.\n";
+    "that no instance matched, and every unmatched object instance, with their best overlaps.\n"
+    "--min-voxel-hits N: finalize prunes the voxels of an instance that fewer than N of its\n"
+    "observations contained (mapper_config::min_voxel_hits; default the library's).\n";
 
 /// Frames of the default run on the host backend: 2000 frames of the default scene take too
 /// long on a small CPU (docs/demo.md has the measurements).
@@ -43,6 +45,7 @@ struct options {
   int coverage_stride = 2;
   std::string snapshot;
   bool explain = false;
+  int min_voxel_hits = 0;      ///< 0: the library's default
   bool host_defaults = false;  ///< frames or stride were set to the host's defaults
 };
 
@@ -81,7 +84,11 @@ inline options parse_args(int argc, char** argv) {
       o.snapshot = value();
     else if (arg == "--explain")
       o.explain = true;
-    else if (arg == "--output")
+    else if (arg == "--min-voxel-hits") {
+      o.min_voxel_hits = parse<int>(value(), arg);
+      if (o.min_voxel_hits < 1 || o.min_voxel_hits > 65535)
+        throw usage_error{"--min-voxel-hits must be in [1, 65535]"};
+    } else if (arg == "--output")
       o.output = value();
     else if (arg == "--backend")
       o.backend = value();

@@ -2,6 +2,7 @@
 // instance colour through integration (pixel-weighted mean, frames without colour change
 // nothing, merges), persistence (version 2 files hold it, version 1 files load without it) and
 // the observed-colour PLY export.
+#include "old_formats.hpp"
 #include "scene_support.hpp"
 
 #include <disc/map/detail/segment_colour.hpp>
@@ -158,15 +159,9 @@ TEMPLATE_TEST_CASE("colour survives save and load; version 1 files load without 
           == disc::to_host(policy, m.map().colour().features()));
   REQUIRE(disc::to_host(policy, back.map.colour().weight())
           == disc::to_host(policy, m.map().colour().weight()));
-  // The same map as version 1 wrote it: no colour bank, version 1, the hash over the rest.
+  // The same map as version 1 wrote it: no hits, no colour bank, the hash over the rest.
   std::ifstream is(file, std::ios::binary);
-  std::vector<char> bytes((std::istreambuf_iterator<char>(is)), {});
-  const std::size_t n = m.map().size(), colour_bytes = n * (3 * 4 + 4 + 4 + 4);
-  bytes.resize(bytes.size() - 8 - colour_bytes);
-  bytes[8] = 1;
-  const std::uint64_t hash = disc::detail::fnv1a(bytes, bytes.size());
-  const char* hp = reinterpret_cast<const char*>(&hash);
-  bytes.insert(bytes.end(), hp, hp + 8);
+  const auto bytes = map_old_formats::as_version({std::istreambuf_iterator<char>(is), {}}, 1);
   std::ofstream(file, std::ios::binary)
       .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   const auto old = disc::load_map(policy, file);

@@ -1,7 +1,8 @@
 // The mapper's bounded stages against their definitions on seeded random scenes: the frame's
 // region of the active instances (detail::region_items: instance voxels inside paired segment
 // boxes, then segment voxels) and the changed components' voxel sets built by merging
-// (detail::gather_component_voxels: the sorted union of every member's voxels and its box).
+// (detail::gather_component_voxels: the sorted union of every member's voxels, with hit counts
+// summed over the members and saturating, and its box).
 #include "../support/test_support.hpp"
 
 #include <disc/map/detail/component_voxels.hpp>
@@ -25,6 +26,7 @@ struct scene {
   std::vector<std::vector<key>> instances, segments;
   std::vector<disc::instance_record> records;
   std::vector<key> heap, seg_keys;
+  std::vector<std::uint16_t> hits;  ///< parallel to heap
   std::vector<std::uint32_t> seg_begin, seg_count;
   std::vector<box> seg_boxes;
 };
@@ -64,6 +66,10 @@ scene random_scene(std::mt19937_64& rng, int instances, int segments) {
     r.alive = 1;
     r.observations = 1;
     sc.heap.insert(sc.heap.end(), v.begin(), v.end());
+    // Mostly small counts, some near the top so that sums saturate.
+    for (std::size_t k = 0; k < v.size(); ++k)
+      sc.hits.push_back(rng() % 3 == 0 ? std::uint16_t(65534 + rng() % 2)
+                                       : std::uint16_t(1 + rng() % 9));
     sc.records.push_back(r);
     sc.instances.push_back(std::move(v));
   }
@@ -91,6 +97,7 @@ struct device_scene {
   using M = disc::memory_space_t<P>;
   disc::buffer<disc::instance_record, M> records;
   disc::buffer<key, M> heap, seg_keys;
+  disc::buffer<std::uint16_t, M> hits;
   disc::buffer<std::uint32_t, M> active, seg_begin, seg_count;
   disc::buffer<box, M> seg_boxes;
 
@@ -98,12 +105,13 @@ struct device_scene {
       : records(disc::to_buffer(p, sc.records)),
         heap(disc::to_buffer(p, sc.heap)),
         seg_keys(disc::to_buffer(p, sc.seg_keys)),
+        hits(disc::to_buffer(p, sc.hits)),
         active(disc::to_buffer(p, act)),
         seg_begin(disc::to_buffer(p, sc.seg_begin)),
         seg_count(disc::to_buffer(p, sc.seg_count)),
         seg_boxes(disc::to_buffer(p, sc.seg_boxes)) {}
   disc::detail::node_voxels nodes() const {
-    return {active.view(),    records.view(),   heap.view(),
+    return {active.view(),    records.view(),   heap.view(),    hits.view(),
             seg_begin.view(), seg_count.view(), seg_keys.view()};
   }
 };
@@ -165,7 +173,8 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
   const auto policy = disc_test::make_policy<TestType>();
   using M = disc::memory_space_t<TestType>;
   std::mt19937_64 rng(77);
-  std::size_t merged = 0;  // components holding several instances: the merges must be exercised
+  std::size_t merged = 0;     // components holding several instances: the merges must be exercised
+  std::size_t saturated = 0;  // sums past 65535: saturation must be exercised
   for (int round = 0; round < 40; ++round) {
     const int n_inst = static_cast<int>(rng() % 10), n_seg = static_cast<int>(rng() % 8);
     const scene sc = random_scene(rng, n_inst, n_seg);
@@ -190,15 +199,19 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
       merged += m.size() >= 2 && m[1] < a;
       surv_of[c] = m[0] < a ? active[m[0]] : next_new++;
     }
-    std::map<std::uint32_t, std::set<std::uint64_t>> expect;
+    std::map<std::uint32_t, std::map<std::uint64_t, std::uint32_t>> expect;  // voxel -> hits
     for (std::uint32_t n = 0; n < nodes; ++n) {
       const auto& m = members[comp[n]];
       if (m.size() == 1 && m[0] < a) continue;
       changed.push_back(n);
       survivor.push_back(surv_of[comp[n]]);
       const auto& v = n < a ? sc.instances[active[n]] : sc.segments[n - a];
-      for (const key k : v)
-        expect[surv_of[comp[n]]].insert(k.bits);
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        const std::uint32_t h = n < a ? sc.hits[sc.records[active[n]].voxel_begin + k] : 1u;
+        auto& sum = expect[surv_of[comp[n]]][v[k].bits];
+        saturated += sum + h > 65535;
+        sum = std::min<std::uint32_t>(sum + h, 65535);
+      }
     }
     const device_scene<TestType> d(policy, sc, active);
     disc::detail::frame_plan<M> plan;
@@ -207,6 +220,8 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     const auto cv =
         disc::detail::gather_component_voxels(policy, d.nodes(), plan, first_new, voxel);
     const auto keys = disc::to_host(policy, cv.keys);
+    const auto hits = disc::to_host(policy, cv.hits);
+    REQUIRE(hits.size() == keys.size());
     const auto survivors = disc::to_host(policy, cv.survivors);
     const auto start = disc::to_host(policy, cv.start);
     const auto boxes = disc::to_host(policy, cv.boxes);
@@ -214,11 +229,18 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     REQUIRE(survivors.size() == expect.size());
     REQUIRE(start.size() == survivors.size() + 1);
     std::size_t p = 0;
-    for (const auto& [s, set] : expect) {
+    for (const auto& [s, counted] : expect) {
       REQUIRE(survivors[p] == s);
-      const std::vector<std::uint64_t> want(set.begin(), set.end());
+      std::vector<std::uint64_t> want;
+      std::vector<std::uint16_t> want_hits;
+      for (const auto& [k, h] : counted) {
+        want.push_back(k);
+        want_hits.push_back(std::uint16_t(h));
+      }
       REQUIRE(std::vector<std::uint64_t>(keys.begin() + start[p], keys.begin() + start[p + 1])
               == want);
+      REQUIRE(std::vector<std::uint16_t>(hits.begin() + start[p], hits.begin() + start[p + 1])
+              == want_hits);
       std::vector<key> as_keys;
       for (const auto b : want)
         as_keys.push_back(key{b});
@@ -231,4 +253,5 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     REQUIRE(start.back() == keys.size());
   }
   REQUIRE(merged > 10);
+  REQUIRE(saturated > 10);
 }

@@ -321,6 +321,7 @@ TEST_CASE("allocation failures inside finalize give disc::error and leave the ma
   const disc::host policy(0, &resource);
   auto cfg = table_config();
   cfg.min_observations = 3;  // finalize drops what was seen less often
+  cfg.min_voxel_hits = 2;    // and prunes (the hits are restored with the heap's end)
   disc::mapper<disc::host> reference(disc::host{}, cfg, channels, channels);
   disc::mapper<disc::host> m(policy, cfg, channels, channels);
   for (int k = 0; k < 2; ++k) {
@@ -329,7 +330,7 @@ TEST_CASE("allocation failures inside finalize give disc::error and leave the ma
     m.integrate(f.input());
   }
   const std::string before = saved_bytes(policy, m, dir);
-  reference.finalize();
+  REQUIRE(reference.finalize().pruned_voxels > 0);
   const std::string after = saved_bytes(disc::host{}, reference, dir);
   REQUIRE(first_difference(after, before) != -1);
   std::size_t k = 0;

@@ -146,6 +146,7 @@ TEMPLATE_TEST_CASE("save and load round-trip exactly; corrupt files are rejected
     REQUIRE(a.box.min == b.box.min);
     REQUIRE(a.box.max == b.box.max);
     REQUIRE(m.map().voxels_of(policy, i) == back.map.voxels_of(policy, i));
+    REQUIRE(m.map().hits_of(policy, i) == back.map.hits_of(policy, i));
   }
   REQUIRE(disc::to_host(policy, m.map().clip().features())
           == disc::to_host(policy, back.map.clip().features()));
@@ -178,8 +179,8 @@ TEMPLATE_TEST_CASE("save and load round-trip exactly; corrupt files are rejected
   magic[0] = 'X';
   rejected(magic, "bad magic");
   auto version = bytes;
-  version[8] = 3;
-  rejected(version, "format version 3 is not supported");
+  version[8] = 4;
+  rejected(version, "format version 4 is not supported (this disc reads versions 1 to 3)");
   disc_test::require_disc_error(
       [&] { (void)disc::load_map(policy, temp_file("does_not_exist.discmap")); }, "cannot open");
   // A save that cannot write leaves the old file as it was.

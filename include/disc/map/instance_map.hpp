@@ -6,7 +6,8 @@
 // Voxel sets live in one append-only heap: an instance that changes gets its new sorted set
 // written at the end of the heap and its old range becomes garbage, reclaimed by a compaction
 // when garbage exceeds the live voxels. A frame therefore rewrites only the instances it
-// touches (amortised O(touched voxels)), never the whole map.
+// touches (amortised O(touched voxels)), never the whole map. Beside every heap voxel lies its hit
+// count (the observations that contained it), so that finalize can tell surfaces from noise.
 #pragma once
 
 #include <disc/core.hpp>
@@ -19,6 +20,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace disc {
@@ -52,6 +54,7 @@ class instance_map {
                std::uint32_t clip_channels)
       : records_(policy, 0),
         heap_(policy, 0),
+        hits_(policy, 0),
         dino_(policy, dino_channels),
         clip_(policy, clip_channels),
         colour_(policy, 3),
@@ -77,6 +80,11 @@ class instance_map {
   /// The voxel heap; an instance's voxels are heap()[voxel_begin, voxel_begin + voxel_count).
   [[nodiscard]] view<const voxel_key> heap() const noexcept {
     return heap_.view().first(heap_used_);
+  }
+  /// Per heap voxel, the segments (observations) whose voxel set contained heap()[k], summed
+  /// over merges and saturating at 65535; parallel to heap().
+  [[nodiscard]] view<const std::uint16_t> hits() const noexcept {
+    return hits_.view().first(heap_used_);
   }
   /// DINO tracking descriptors, one row per id.
   [[nodiscard]] const feature_bank<M>& dino() const noexcept { return dino_; }
@@ -107,9 +115,12 @@ class instance_map {
   /// The sorted voxels of `id` (host copy; empty once merged or dropped).
   template <policy_for<M> P>
   std::vector<voxel_key> voxels_of(const P& policy, std::uint32_t id) const {
-    const instance_record r = record(policy, id);
-    if (!r.alive || r.voxel_count == 0) return {};
-    return to_host(policy, heap_.view().subview(r.voxel_begin, r.voxel_count));
+    return range_of(policy, id, heap_.view());
+  }
+  /// The hit counts of voxels_of(policy, id), in the same order (host copy).
+  template <policy_for<M> P>
+  std::vector<std::uint16_t> hits_of(const P& policy, std::uint32_t id) const {
+    return range_of(policy, id, hits_.view());
   }
   /// Ids of the alive instances, ascending (in the policy's memory).
   template <policy_for<M> P>
@@ -129,17 +140,29 @@ class instance_map {
   /// the heap would pass 2^32 - 1 slots (map unchanged).
   template <policy_for<M> P>
   void reserve_more(const P& policy, std::size_t instances, std::size_t voxels) {
-    constexpr const char* where = "disc::instance_map";
-    require(size_ + instances < none, where, "at most 2^32 - 2 instances");
     if (heap_used_ + voxels > heap_.size() && heap_used_ - live_voxels_ > live_voxels_)
       compact(policy);
+    reserve_in_place(policy, instances, voxels);
+  }
+  /// reserve_more without the compaction: every voxel keeps its heap position, so a saved_state
+  /// taken before stays valid (room for a change made inside a transaction).
+  template <policy_for<M> P>
+  void reserve_in_place(const P& policy, std::size_t instances, std::size_t voxels) {
+    constexpr const char* where = "disc::instance_map";
+    require(size_ + instances < none, where, "at most 2^32 - 2 instances");
     require(heap_used_ + voxels < none, where, "the voxel heap would pass 2^32 - 1 voxels");
     grow(policy, records_, size_ + instances);
     grow(policy, heap_, heap_used_ + voxels);
+    const std::size_t had = hits_.size();
+    grow(policy, hits_, heap_.size());
+    // A custom mapper written before hit counts existed fills only the keys: theirs read 1.
+    fill(policy, hits_.view().subview(had, hits_.size() - had), std::uint16_t{1});
   }
-  /// Writable records (capacity: size() + what reserve_more added) and heap.
+  /// Writable records (capacity: size() + what reserve_more added), heap and hit counts; whoever
+  /// writes heap slots writes their hits too.
   view<instance_record> records_storage() noexcept { return records_.view(); }
   view<voxel_key> heap_storage() noexcept { return heap_.view(); }
+  view<std::uint16_t> hits_storage() noexcept { return hits_.view(); }
   feature_bank<M>& dino_storage() noexcept { return dino_; }
   feature_bank<M>& clip_storage() noexcept { return clip_; }
   feature_bank<M>& colour_storage() noexcept { return colour_; }
@@ -183,8 +206,8 @@ class instance_map {
     s.colour = colour_.save_rows(policy, s.ids.view());
     return s;
   }
-  /// Returns to a saved state; allocates nothing. Voxels written past the saved heap end are
-  /// garbage again.
+  /// Returns to a saved state; allocates nothing. Voxels (and hits) written past the saved heap
+  /// end are garbage again.
   template <policy_for<M> P>
   void restore_state(const P& policy, const saved_state& s) {
     scatter(policy, s.records, s.ids, records_);
@@ -194,7 +217,7 @@ class instance_map {
     commit(s.size, s.heap_used, s.alive, s.live_voxels);
   }
 
-  /// Rewrites the heap with the alive instances' voxels only, in id order.
+  /// Rewrites the heap (and the hits) with the alive instances' voxels only, in id order.
   template <policy_for<M> P>
   void compact(const P& policy) {
     buffer<std::uint32_t, M> starts(policy, size_ + 1);
@@ -203,18 +226,25 @@ class instance_map {
         policy, size_,
         [=] DISC_HD(std::size_t i) { return rec[i].alive ? rec[i].voxel_count : 0u; },
         starts.view());
-    buffer<voxel_key, M> fresh(policy, live + (heap_.size() - heap_used_));
+    const std::size_t spare = heap_.size() - heap_used_;
+    buffer<voxel_key, M> fresh(policy, live + spare);
+    buffer<std::uint16_t, M> fresh_hits(policy, live + spare);  // both before the first write
     auto fv = fresh.view();
+    auto fh = fresh_hits.view();
     auto hv = heap_.view();
+    auto hh = hits_.view();
     auto st = starts.view();
     detail::for_each_range_element(policy, st, live,
                                    [=] DISC_HD(std::uint32_t i, std::uint32_t k, std::size_t t) {
                                      fv[t] = hv[rec[i].voxel_begin + k];
+                                     fh[t] = hh[rec[i].voxel_begin + k];
                                    });
+    fill(policy, fh.subview(live, spare), std::uint16_t{1});
     for_each_index(policy, size_, [=] DISC_HD(std::size_t i) {
       if (rec[i].alive) rec[i].voxel_begin = st[i];
     });
     heap_ = std::move(fresh);
+    hits_ = std::move(fresh_hits);
     heap_used_ = live;
     live_voxels_ = live;
   }
@@ -224,6 +254,13 @@ class instance_map {
     require(id < size_, where,
             "instance " + std::to_string(id) + " does not exist (" + std::to_string(size_)
                 + " instances)");
+  }
+  template <class P, class T>
+  std::vector<std::remove_const_t<T>> range_of(const P& policy, std::uint32_t id,
+                                               view<T> all) const {
+    const instance_record r = record(policy, id);
+    if (!r.alive || r.voxel_count == 0) return {};
+    return to_host(policy, all.subview(r.voxel_begin, r.voxel_count));
   }
   template <class P, class T>
   static void grow(const P& policy, buffer<T, M>& b, std::size_t n) {
@@ -236,6 +273,7 @@ class instance_map {
 
   buffer<instance_record, M> records_;
   buffer<voxel_key, M> heap_;
+  buffer<std::uint16_t, M> hits_;  ///< parallel to heap_, same capacity
   feature_bank<M> dino_, clip_, colour_;
   float voxel_size_ = 0;
   std::size_t size_ = 0, alive_ = 0, heap_used_ = 0, live_voxels_ = 0;

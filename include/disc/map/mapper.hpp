@@ -12,6 +12,7 @@
 #include <disc/map/detail/apply.hpp>
 #include <disc/map/detail/box_index.hpp>
 #include <disc/map/detail/frame_features.hpp>
+#include <disc/map/detail/prune.hpp>
 #include <disc/map/detail/region.hpp>
 #include <disc/map/frontend.hpp>
 #include <disc/map/instance_map.hpp>
@@ -66,8 +67,9 @@ class mapper {
     const auto active = index_.instances_of(policy_, pairs.view());
     st.active = active.size();
     st.time.broad_phase_ms = clock.lap();
-    const detail::node_voxels nv{active.view(),    map_.records(),         map_.heap(),
-                                 seg.begin.view(), seg.voxel_count.view(), fe.voxels.keys.view()};
+    const detail::node_voxels nv{active.view(),        map_.records(),   map_.heap(),
+                                 map_.hits(),          seg.begin.view(), seg.voxel_count.view(),
+                                 fe.voxels.keys.view()};
     buffer<std::uint64_t, memory_space> keys;
     buffer<std::uint32_t, memory_space> owners;
     const detail::region_pairs rp{pairs.view(), seg.boxes.view(), map_.records(), map_.heap(),
@@ -93,13 +95,15 @@ class mapper {
   }
 
   /// The paper's final post-processing: merges instances whose voxel overlap passes
-  /// config.final_overlap in both directions (and the DINO gate), then drops instances with fewer
-  /// than config.min_voxels voxels or config.min_observations observations. Integration may
-  /// continue afterwards.
+  /// config.final_overlap in both directions (and the DINO gate), prunes the voxels seen fewer
+  /// than config.min_voxel_hits times, then drops instances with fewer than config.min_voxels
+  /// voxels (or none left) or config.min_observations observations. Integration may continue
+  /// afterwards.
   finalize_stats finalize() {
     finalize_stats st;
     const auto active = map_.alive_ids(policy_);
-    const detail::node_voxels nv{active.view(), map_.records(), map_.heap(), {}, {}, {}};
+    const detail::node_voxels nv{
+        active.view(), map_.records(), map_.heap(), map_.hits(), {}, {}, {}};
     buffer<std::uint64_t, memory_space> keys;
     buffer<std::uint32_t, memory_space> owners;
     detail::node_items(policy_, nv, keys, owners);
@@ -118,8 +122,10 @@ class mapper {
     detail::box_index<memory_space> rebuilt(policy_);
     apply(plan, nv, detail::frame_feature_rows<memory_space>{}, fs, true,
           [&](view<const std::uint32_t>) {
-            st.dropped =
-                detail::drop_small(policy_, map_, config_.min_voxels, config_.min_observations);
+            // Grows the heap in place (no compaction), so the saved state stays valid.
+            st.pruned_voxels = detail::prune_weak_voxels(policy_, map_, config_.min_voxel_hits);
+            const std::uint32_t min_voxels = config_.min_voxels > 0 ? config_.min_voxels : 1;
+            st.dropped = detail::drop_small(policy_, map_, min_voxels, config_.min_observations);
             rebuilt.rebuild(policy_, map_.records());
           });
     index_ = std::move(rebuilt);
@@ -203,6 +209,7 @@ class mapper {
     detail::node_voxels nv = old;
     nv.records = map_.records();
     nv.heap = map_.heap();
+    nv.hits = map_.hits();
     buffer<std::uint32_t, memory_space> every(policy_, save_all ? map_.size() : 0);
     sequence(policy_, every, 0u);
     const auto saved = map_.save_state(policy_, save_all ? every.view() : touched.view());

@@ -38,6 +38,10 @@ struct mapper_config {
   float final_dino = 0.5f;
   std::uint32_t min_voxels = 10;
   std::uint32_t min_observations = 3;
+  /// finalize(), before the drops: an instance observed at least min_voxel_hits times loses its
+  /// voxels that fewer than min_voxel_hits of its observations contained (noise and voxels bled
+  /// in at mask edges, which thicken it); 1 keeps every voxel. Must be >= 1.
+  std::uint16_t min_voxel_hits = 1;
   /// Time every stage (synchronising the stream between stages).
   bool time_stages = true;
 
@@ -68,6 +72,7 @@ inline void validate(const mapper_config& c) {
   cosine(c.merge_dino, "merge_dino");
   cosine(c.final_dino, "final_dino");
   require(c.frontend.stride >= 1, where, "frontend.stride must be >= 1");
+  require(c.min_voxel_hits >= 1, where, "min_voxel_hits must be >= 1");
   // The front end's own settings too, so that a bad one fails here and not on every frame.
   require(std::isfinite(c.frontend.dbscan_eps) && c.frontend.dbscan_eps > 0, where,
           "frontend.dbscan_eps must be positive and finite, got "
@@ -122,9 +127,10 @@ struct frame_stats {
 
 /// What finalize did.
 struct finalize_stats {
-  std::size_t merged = 0;     ///< instances merged into another
-  std::size_t dropped = 0;    ///< instances dropped by the size and observation filters
-  std::size_t instances = 0;  ///< alive instances after
+  std::size_t merged = 0;         ///< instances merged into another
+  std::size_t pruned_voxels = 0;  ///< voxels removed by the min_voxel_hits filter
+  std::size_t dropped = 0;        ///< instances dropped by the size and observation filters
+  std::size_t instances = 0;      ///< alive instances after
 };
 
 }  // namespace disc

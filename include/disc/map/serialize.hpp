@@ -1,15 +1,16 @@
 // Saving and loading an instance map in disc's versioned binary format, and PLY export of its
 // voxels coloured by instance, label or score.
 //
-// Format (little-endian; docs/api/map.md): "DISCMAP\0", u32 version (2), u32 byte-order mark
+// Format (little-endian; docs/api/map.md): "DISCMAP\0", u32 version (3), u32 byte-order mark
 // 0x01020304, f32 voxel size, u32 DINO and CLIP channels, u64 ids, u64 voxels, u64 frames; then
 // the records (instance_record, 52 bytes each, voxel ranges rewritten for a compact heap), the
-// voxel keys (u64 each), and per bank (DINO, CLIP, then colour with C = 3; version 1 files end
-// after CLIP and load with no colour) features f32 ids x C, quality f32, weight f32 and count u32
-// per id; last a u64 FNV-1a hash of every byte before it. A file is
-// read whole and checked (sizes, hash, record ranges) before anything is built, so a truncated
-// or corrupt file is rejected, never half-loaded. save writes a temporary file and renames it
-// over the target, so an interrupted save leaves the previous file intact.
+// voxel keys (u64 each), their hit counts (u16 each; versions 1 and 2 have none and load with 1
+// per voxel), and per bank (DINO, CLIP, then colour with C = 3; version 1 files end after CLIP
+// and load with no colour) features f32 ids x C, quality f32, weight f32 and count u32 per id;
+// last a u64 FNV-1a hash of every byte before it. A file is read whole and checked (sizes, hash,
+// record ranges, hits) before anything is built, so a truncated or corrupt file is rejected,
+// never half-loaded. save writes a temporary file and renames it over the target, so an
+// interrupted save leaves the previous file intact.
 #pragma once
 
 #include <disc/io/detail/atomic_write.hpp>
@@ -30,7 +31,7 @@
 
 namespace disc {
 
-inline constexpr std::uint32_t map_format_version = 2;
+inline constexpr std::uint32_t map_format_version = 3;
 
 namespace detail {
 
@@ -127,16 +128,20 @@ void save_map(const P& policy, const instance_map<M>& map, std::uint32_t frames,
   constexpr const char* where = "disc::save_map";
   auto rec = to_host(policy, map.records());
   const auto heap = to_host(policy, map.heap());
+  const auto heap_hits = to_host(policy, map.hits());
   std::vector<std::uint64_t> keys;
+  std::vector<std::uint16_t> hits;
   for (auto& r : rec) {
     if (!r.alive) r.voxel_count = 0;
     const std::uint32_t begin = r.voxel_begin;
     r.voxel_begin = static_cast<std::uint32_t>(keys.size());
-    for (std::uint32_t k = 0; k < r.voxel_count; ++k)
+    for (std::uint32_t k = 0; k < r.voxel_count; ++k) {
       keys.push_back(heap[begin + k].bits);
+      hits.push_back(heap_hits[begin + k]);
+    }
   }
   detail::byte_writer w;
-  w.bytes.reserve(64 + rec.size() * sizeof(instance_record) + keys.size() * 8);
+  w.bytes.reserve(64 + rec.size() * sizeof(instance_record) + keys.size() * 10);
   for (char c : detail::map_magic)
     w.bytes.push_back(c);
   w.put(map_format_version);
@@ -149,6 +154,7 @@ void save_map(const P& policy, const instance_map<M>& map, std::uint32_t frames,
   w.put(std::uint64_t{frames});
   w.put(rec);
   w.put(keys);
+  w.put(hits);
   detail::put_bank(policy, w, map.dino(), rec.size());
   detail::put_bank(policy, w, map.clip(), rec.size());
   detail::put_bank(policy, w, map.colour(), rec.size());
@@ -181,9 +187,9 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
   std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
   detail::byte_reader r{bytes, 8, name};
   const auto version = r.get<std::uint32_t>();
-  require(version == 1 || version == map_format_version, where,
+  require(version >= 1 && version <= map_format_version, where,
           name + ": format version " + std::to_string(version) + " is not supported (this disc "
-              "reads versions 1 and " + std::to_string(map_format_version) + ")");
+              "reads versions 1 to " + std::to_string(map_format_version) + ")");
   require(r.get<std::uint32_t>() == 0x01020304u, where, name + ": written with another byte order");
   require(detail::fnv1a(bytes, bytes.size() - 8) == stored, where,
           name + ": checksum mismatch (the file is corrupt or truncated)");
@@ -196,6 +202,9 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
           where, name + ": inconsistent header");
   const auto rec = r.get<instance_record>(n);
   const auto keys = r.get<std::uint64_t>(v);
+  const auto hits = version >= 3 ? r.get<std::uint16_t>(v) : std::vector<std::uint16_t>(v, 1);
+  for (std::size_t i = 0; i < hits.size(); ++i)
+    require(hits[i] > 0, where, name + ": voxel " + std::to_string(i) + " has no hits");
   std::size_t alive = 0, live = 0;
   for (std::size_t i = 0; i < rec.size(); ++i) {
     const auto& x = rec[i];
@@ -224,6 +233,7 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
     vk[i] = voxel_key{keys[i]};
   }
   copy(policy, to_buffer(policy, vk), out.map.heap_storage().first(v));
+  copy(policy, to_buffer(policy, hits), out.map.hits_storage().first(v));
   out.map.commit(n, v, alive, live);
   return out;
 }

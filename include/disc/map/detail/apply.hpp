@@ -1,6 +1,6 @@
-// Applies a frame plan to the instance map: each changed component's voxel union is written once
-// at the end of the heap, survivors' records are rebuilt from their members, merged instances
-// point to their survivor, and the feature banks append, fuse and merge.
+// Applies a frame plan to the instance map: each changed component's voxel union (with its hit
+// counts) is written once at the end of the heap, survivors' records are rebuilt from their
+// members, merged instances point to their survivor, and the feature banks append, fuse and merge.
 #pragma once
 
 #include <disc/core.hpp>
@@ -69,10 +69,16 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
       std::size_t{0}, plus{});
   map.reserve_more(policy, plan.new_instances, u);  // may compact or move (a no-op when the
   // caller reserved first, as disc::mapper does): nv is stale after it
+  // Past heap_used only: a failed transaction resets heap_used and these become garbage.
   auto heap = map.heap_storage();
+  auto hits = map.hits_storage();
   auto ck = cv.keys.view();
+  auto ch = cv.hits.view();
   const std::size_t fresh = map.heap_used();
-  for_each_index(policy, u, [=] DISC_HD(std::size_t i) { heap[fresh + i] = voxel_key{ck[i]}; });
+  for_each_index(policy, u, [=] DISC_HD(std::size_t i) {
+    heap[fresh + i] = voxel_key{ck[i]};
+    hits[fresh + i] = ch[i];
+  });
   auto rec = map.records_storage();
   auto surv = cv.survivors.view();
   auto boxes = cv.boxes.view();

@@ -19,6 +19,7 @@ struct node_voxels {
   view<const std::uint32_t> active;
   view<const instance_record> records;
   view<const voxel_key> heap;
+  view<const std::uint16_t> hits;       ///< parallel to heap
   view<const std::uint32_t> seg_begin;  ///< per segment node: first voxel in seg_keys
   view<const std::uint32_t> seg_count;  ///< per segment node: voxels
   view<const voxel_key> seg_keys;
@@ -33,6 +34,10 @@ struct node_voxels {
   DISC_HD voxel_key at(std::uint32_t n, std::uint32_t k) const {
     return is_instance(n) ? heap[records[active[n]].voxel_begin + k]
                           : seg_keys[seg_begin[n - active.size()] + k];
+  }
+  /// The observations behind voxel k of node n: a segment is one.
+  DISC_HD std::uint16_t hits_at(std::uint32_t n, std::uint32_t k) const {
+    return is_instance(n) ? hits[records[active[n]].voxel_begin + k] : std::uint16_t{1};
   }
 };
 

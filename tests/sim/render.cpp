@@ -292,3 +292,37 @@ TEMPLATE_TEST_CASE("sim render: errors", "[sim][render]", DISC_TEST_POLICIES) {
   }
 #endif
 }
+
+TEST_CASE("sim trace: a corrupt tree ends the traversal as lost, never loops", "[sim][render]") {
+  namespace d = disc::sim::detail;
+  const d::ray r = d::make_ray({0, 0, 0}, {1, 0, 0});
+  d::render_primitive prim{{2, -1, -1}, {3, 1, 1}, 1, 1, 0, 0};
+  d::bvh_node n;
+  n.lo[0] = n.lo[1] = {-10, -10, -10};
+  n.hi[0] = n.hi[1] = {10, 10, 10};
+  SECTION("a sound one-leaf tree hits") {
+    n.child[0] = d::leaf_flag;  // first 0, count 1
+    const d::hit h = d::trace(r, &n, &prim, 1);
+    CHECK_FALSE(h.lost);
+    CHECK(h.prim == 0);
+    CHECK(h.t == 2.0f);
+  }
+  SECTION("a node that is its own child") {
+    n.child[0] = 0;
+    const d::hit h = d::trace(r, &n, &prim, 1);
+    CHECK(h.lost);
+    CHECK(h.prim == d::no_child);
+  }
+  SECTION("a child index past the tree") {
+    n.child[0] = 7;
+    CHECK(d::trace(r, &n, &prim, 1).lost);
+  }
+  SECTION("two nodes pointing at each other") {
+    d::bvh_node two[2] = {n, n};
+    two[0].child[0] = 1;
+    two[0].child[1] = 1;
+    two[1].child[0] = 0;
+    two[1].child[1] = 0;
+    CHECK(d::trace(r, two, &prim, 2).lost);
+  }
+}

@@ -98,17 +98,21 @@ struct ray_grid {
 };
 
 /// Casts the rays of one pose and marks the model entries they hit in `seen`; hits outside the
-/// model are counted in counters[0].
+/// model (and rays whose traversal was lost) are counted in counters[0].
 template <class P>
 void observe_rays(const P& policy, const ray_grid& g, std::size_t rays, const voxel_coder& coder,
-                  const bvh_node* nodes, const render_primitive* prims,
+                  const bvh_node* nodes, std::uint32_t node_count, const render_primitive* prims,
                   view<const std::uint64_t> model, view<std::uint32_t> seen,
                   view<unsigned long long> counters) {
   for_each_index(policy, rays, [=] DISC_HD(std::size_t i) {
     const int u = static_cast<int>(i % g.cols) * g.stride,
               v = static_cast<int>(i / g.cols) * g.stride;
     const ray r = pixel_ray(g.cam, g.pose, u, v);
-    const hit h = trace(r, nodes, prims);
+    const hit h = trace(r, nodes, prims, node_count);
+    if (h.lost) {
+      atomic_fetch_add(counters[0], 1ull);
+      return;
+    }
     if (h.prim == no_child || h.t < g.min_depth || h.t > g.max_depth) return;
     const render_primitive& p = prims[h.prim];
     voxel_key k;
@@ -185,7 +189,8 @@ class coverage_analysis {
     rays_ += cols * rows;
     if (rs_.primitive_count() == 0) return;
     detail::observe_rays(policy, g, cols * rows, coder_, rs_.nodes().data(),
-                         rs_.primitives().data(), model_.view(), seen_.view(), counters_.view());
+                         static_cast<std::uint32_t>(rs_.node_count()), rs_.primitives().data(),
+                         model_.view(), seen_.view(), counters_.view());
   }
 
   /// Counts per instance and in all.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <disc/core/algorithm.hpp>
+#include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
 #include <disc/core/detail/accessible.hpp>
@@ -139,19 +140,28 @@ void render(const P& policy, const render_scene<memory_space_t<P>>& s, const pin
   check(out.class_id, "class_id");
   if (out.depth.empty() && out.instance.empty() && out.class_id.empty()) return;
   const detail::bvh_node* nodes = s.nodes().data();
+  const auto node_count = static_cast<std::uint32_t>(s.node_count());
   const detail::render_primitive* prims = s.primitives().data();
   const render_targets o = out;
   const auto w = static_cast<std::size_t>(camera.width);
+  buffer<std::uint32_t, memory_space_t<P>> lost(policy, 1);
+  fill(policy, lost, 0u);
+  auto lv = lost.view();
   for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
     const detail::ray r =
         detail::pixel_ray(camera, pose, static_cast<int>(i % w), static_cast<int>(i / w));
     detail::hit h;
-    if (nodes != nullptr) h = detail::trace(r, nodes, prims);
+    if (nodes != nullptr) h = detail::trace(r, nodes, prims, node_count);
+    if (h.lost) atomic_fetch_add(lv[0], 1u);
     const bool found = h.prim != detail::no_child;
     if (!o.depth.empty()) o.depth[i] = found ? h.t : 0.0f;
     if (!o.instance.empty()) o.instance[i] = found ? prims[h.prim].instance : 0u;
     if (!o.class_id.empty()) o.class_id[i] = found ? prims[h.prim].class_id : 0u;
   });
+  const std::uint32_t lost_pixels = to_host(policy, lost)[0];
+  require(lost_pixels == 0, where,
+          "internal: the BVH traversal of " + std::to_string(lost_pixels)
+              + " pixels broke its bounds (" + std::to_string(node_count) + " nodes)");
 }
 
 /// The three images of one rendered frame, in memory space M.

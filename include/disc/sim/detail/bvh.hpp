@@ -169,6 +169,7 @@ struct hit {
   float t = no_hit;
   std::uint32_t prim = no_child;
   std::uint32_t index = no_child;  ///< scene order, the tie-breaker
+  bool lost = false;               ///< the traversal broke its bounds (a corrupt tree): no result
 };
 
 DISC_HD inline void test_leaf(const ray& r, const render_primitive* prims, std::uint32_t code,
@@ -181,14 +182,23 @@ DISC_HD inline void test_leaf(const ray& r, const render_primitive* prims, std::
   }
 }
 
-/// The nearest hit over every primitive (ties to the lowest scene index).
-DISC_HD inline hit trace(const ray& r, const bvh_node* nodes, const render_primitive* prims) {
+/// The nearest hit over every primitive (ties to the lowest scene index). A tree visits each of
+/// its `node_count` inner nodes at most once and never needs more than stack_size entries; a
+/// traversal that would break either bound returns a hit marked lost instead of looping or
+/// writing past its stack, so callers can report it.
+DISC_HD inline hit trace(const ray& r, const bvh_node* nodes, const render_primitive* prims,
+                         std::uint32_t node_count) {
   hit h;
   std::uint32_t stack[stack_size];
   float stack_t[stack_size];
   int sp = 0;
   std::uint32_t node = 0;
-  for (;;) {
+  for (std::uint32_t steps = 0;; ++steps) {
+    if (steps >= node_count || node >= node_count || sp >= stack_size) {
+      h = hit{};
+      h.lost = true;
+      return h;
+    }
     const bvh_node& n = nodes[node];
     float te[2];
     bool in[2];

@@ -56,6 +56,14 @@ function(disc_test_module module)
                                DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}")
     add_test(NAME ${module}_cuda COMMAND disc_test_${module}_cuda)
     set_tests_properties(${module}_cuda PROPERTIES LABELS cuda)
+    if(module STREQUAL "map")
+      # Alone, the parity case is the binary's first use of the host mapper: split over several
+      # units it called a null pointer (nvcc keeps a __host__ __device__ lambda's host call
+      # pointer per unit; docs/gpu-testing.md).
+      add_test(NAME map_cuda_parity_alone
+               COMMAND disc_test_map_cuda "host and cuda mappers build the same instances")
+      set_tests_properties(map_cuda_parity_alone PROPERTIES LABELS cuda)
+    endif()
   endif()
 endfunction()
 

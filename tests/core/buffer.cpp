@@ -70,6 +70,18 @@ TEMPLATE_TEST_CASE("buffers allocate, move, resize and round-trip through the ho
   REQUIRE(std::vector<int>(grown.begin(), grown.begin() + 10)
           == std::vector<int>(host.begin(), host.begin() + 10));
 
+  // `keep`: only the used prefix moves; a keep past either size is clamped.
+  auto used = disc::to_buffer(policy, host);
+  used.resize(policy, 1500, 7);
+  REQUIRE(used.size() == 1500);
+  auto prefix = disc::to_host(policy, used);
+  REQUIRE(std::vector<int>(prefix.begin(), prefix.begin() + 7)
+          == std::vector<int>(host.begin(), host.begin() + 7));
+  used.resize(policy, 3, 100);
+  REQUIRE(disc::to_host(policy, used) == std::vector<int>(host.begin(), host.begin() + 3));
+  used.resize(policy, 8, 0);
+  REQUIRE(used.size() == 8);
+
   std::vector<int> back(10, 0);
   disc::copy_any(policy, moved.view().first(10), disc::view<int>(back));
   policy.synchronize();

@@ -5,6 +5,7 @@
 #include <disc/core/execution.hpp>
 #include <disc/core/view.hpp>
 
+#include <algorithm>
 #include <cstddef>
 #include <string>
 #include <type_traits>
@@ -68,14 +69,16 @@ class buffer {
   T* begin() noexcept requires std::same_as<M, host_memory> { return data_; }
   T* end() noexcept requires std::same_as<M, host_memory> { return data_ + size_; }
 
-  /// Reallocates to `n` elements keeping the first min(n, size()) of them; the rest are
-  /// uninitialised. On failure the buffer is unchanged and `disc::error` is thrown.
+  /// Reallocates to `n` elements keeping the first min(n, size(), keep) of them; the rest are
+  /// uninitialised. A buffer used as capacity passes how much of it is in use as `keep`, so its
+  /// uninitialised tail is never copied. On failure the buffer is unchanged and `disc::error` is
+  /// thrown.
   template <policy_for<M> P>
-  void resize(const P& policy, std::size_t n) {
+  void resize(const P& policy, std::size_t n, std::size_t keep = ~std::size_t(0)) {
     if (n == size_) return;
     buffer next(policy, n);
-    next.handle_.copy(next.data_, data_, (n < size_ ? n : size_) * sizeof(T),
-                      "disc::buffer::resize");
+    const std::size_t kept = std::min(std::min(n, size_), keep);
+    next.handle_.copy(next.data_, data_, kept * sizeof(T), "disc::buffer::resize");
     *this = std::move(next);
   }
 

@@ -38,6 +38,14 @@ struct instance_record {
   std::uint32_t alive = 0;                 ///< 1 while the instance is in the map
 };
 
+namespace detail {
+/// Whether record i is alive: the predicate of instance_map::alive_ids.
+struct is_alive {
+  view<const instance_record> records;
+  DISC_HD bool operator()(std::uint32_t i) const { return records[i].alive != 0; }
+};
+}  // namespace detail
+
 /// The instances of a map in memory space M; ids are dense and never reused. Move-only.
 template <memory_space M>
 class instance_map {
@@ -126,9 +134,10 @@ class instance_map {
   template <policy_for<M> P>
   buffer<std::uint32_t, M> alive_ids(const P& policy) const {
     buffer<std::uint32_t, M> ids(policy, size_);
-    auto rec = records();
-    const std::size_t n =
-        select_indices(policy, size_, ids, [=] DISC_HD(std::uint32_t i) { return rec[i].alive; });
+    // A named functor, not a __host__ __device__ lambda: nvcc keeps such a lambda's host-side
+    // call pointer per translation unit, and a program whose several .cu files instantiate this
+    // function called a null pointer (seen on an H200 in finalize; docs/gpu-testing.md).
+    const std::size_t n = select_indices(policy, size_, ids, detail::is_alive{records()});
     ids.resize(policy, n);
     return ids;
   }
@@ -151,10 +160,10 @@ class instance_map {
     constexpr const char* where = "disc::instance_map";
     require(size_ + instances < none, where, "at most 2^32 - 2 instances");
     require(heap_used_ + voxels < none, where, "the voxel heap would pass 2^32 - 1 voxels");
-    grow(policy, records_, size_ + instances);
-    grow(policy, heap_, heap_used_ + voxels);
+    grow(policy, records_, size_ + instances, size_);
+    grow(policy, heap_, heap_used_ + voxels, heap_used_);
     const std::size_t had = hits_.size();
-    grow(policy, hits_, heap_.size());
+    grow(policy, hits_, heap_.size(), had);  // all initialised (filled below)
     // A custom mapper written before hit counts existed fills only the keys: theirs read 1.
     fill(policy, hits_.view().subview(had, hits_.size() - had), std::uint16_t{1});
   }
@@ -263,12 +272,12 @@ class instance_map {
     return to_host(policy, all.subview(r.voxel_begin, r.voxel_count));
   }
   template <class P, class T>
-  static void grow(const P& policy, buffer<T, M>& b, std::size_t n) {
+  static void grow(const P& policy, buffer<T, M>& b, std::size_t n, std::size_t used) {
     if (n <= b.size()) return;
     std::size_t cap = b.size() < 16 ? 16 : b.size();
     while (cap < n)
       cap *= 2;
-    b.resize(policy, cap);
+    b.resize(policy, cap, used);  // the slack past `used` is uninitialised: not copied
   }
 
   buffer<instance_record, M> records_;

@@ -1,8 +1,12 @@
-// disc::mapper::integrate per stage on a map that already holds N instances (0, 1 k, 10 k, 50 k):
-// a 640x480 frame of a plane 2 m ahead cut into 50 masks (a 10 x 5 grid) with random 64-channel
-// DINO and CLIP grids. The map is filled by the same frame seen from cameras 10 m apart (50 new
-// instances each); the timed frames look again at the first place, so every segment associates
-// with an existing instance. The time must stay flat as the map grows.
+// disc::mapper::integrate per stage on a map that already holds N instances (0, 1 k, 10 k, 50 k).
+// The frame is a plane 2 m ahead cut into 50 masks (a 10 x 5 grid) with random DINO and CLIP
+// grids, in two shapes (the first argument):
+//   0 "target": issue 7's frame, 1200x680, every pixel back-projected, 37 x 37 patch grids of
+//     384 DINO channels (ViT-S/14) and 768 CLIP channels (ViT-L/14);
+//   1 "light": 640x480 at stride 2, 30 x 40 grids of 64 channels (the figures before session 7).
+// The map is filled by the same frame seen from cameras 10 m apart (50 new instances each); the
+// timed frames look again at the first place, so every segment associates with an existing
+// instance. The time must stay flat as the map grows.
 #include "support/harness.hpp"
 
 #include <disc/map/mapper.hpp>
@@ -13,28 +17,37 @@
 
 namespace map_integrate_bench {
 
-constexpr int W = 640, H = 480;
-constexpr std::uint32_t C = 64, GR = 30, GC = 40;
+struct frame_shape {
+  int width, height, stride;
+  std::uint32_t rows, cols, dino_channels, clip_channels;
+  const char* name;
+};
+constexpr frame_shape shapes[] = {{1200, 680, 1, 37, 37, 384, 768, "target"},
+                                  {640, 480, 2, 30, 40, 64, 64, "light"}};
 
 template <class P>
 struct frame {
+  frame_shape s;
   disc::buffer<float, disc::memory_space_t<P>> depth, dino, clip, global;
   disc::buffer<std::int32_t, disc::memory_space_t<P>> labels;
 
-  frame(const P& policy, std::uint64_t seed) {
-    std::vector<float> d(W * H, 2.0f);
-    std::vector<std::int32_t> l(W * H);
-    for (int v = 0; v < H; ++v)
-      for (int u = 0; u < W; ++u)
-        l[static_cast<std::size_t>(v * W + u)] = 1 + (u * 10 / W) + 10 * (v * 5 / H);
+  frame(const P& policy, const frame_shape& shape, std::uint64_t seed) : s(shape) {
+    const int w = s.width, h = s.height;
+    std::vector<float> d(static_cast<std::size_t>(w * h), 2.0f);
+    std::vector<std::int32_t> l(static_cast<std::size_t>(w * h));
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u)
+        l[static_cast<std::size_t>(v * w + u)] = 1 + (u * 10 / w) + 10 * (v * 5 / h);
     std::mt19937_64 rng(seed);
     std::normal_distribution<float> g;
-    std::vector<float> f(GR * GC * C), c(GR * GC * C), gl(C, 0.0f);
+    const std::size_t patches = std::size_t{s.rows} * s.cols;
+    std::vector<float> f(patches * s.dino_channels), c(patches * s.clip_channels),
+        gl(s.clip_channels, 0.0f);
     for (auto& x : f)
       x = g(rng);
     for (std::size_t i = 0; i < c.size(); ++i) {
       c[i] = g(rng);
-      gl[i % C] += c[i];
+      gl[i % s.clip_channels] += c[i];
     }
     depth = disc::to_buffer(policy, d);
     labels = disc::to_buffer(policy, l);
@@ -43,24 +56,32 @@ struct frame {
     global = disc::to_buffer(policy, gl);
   }
   disc::frame_input<float> input(float x) const {
+    const int w = s.width, h = s.height;
     disc::frame_input<float> in;
-    in.camera = {500.0f, 500.0f, 319.5f, 239.5f, W, H};
-    in.depth = disc::depth_view::metres(depth, W, H);
+    in.camera = {0.8f * static_cast<float>(w),
+                 0.8f * static_cast<float>(w),
+                 0.5f * static_cast<float>(w) - 0.5f,
+                 0.5f * static_cast<float>(h) - 0.5f,
+                 w,
+                 h};
+    in.depth = disc::depth_view::metres(depth, w, h);
     in.camera_to_world(0, 3) = x;
-    in.masks = disc::frame_masks::from_labels(labels, 50, W, H);
-    in.dino = {dino, {}, GR, GC, C, H, W};
-    in.clip = {clip, global, GR, GC, C, H, W};
+    in.masks = disc::frame_masks::from_labels(labels, 50, w, h);
+    const auto uw = static_cast<std::uint32_t>(w), uh = static_cast<std::uint32_t>(h);
+    in.dino = {dino, {}, s.rows, s.cols, s.dino_channels, uh, uw};
+    in.clip = {clip, global, s.rows, s.cols, s.clip_channels, uh, uw};
     return in;
   }
 };
 
 template <class P>
 void integrate(benchmark::State& state, const P& policy) {
-  const auto instances = static_cast<std::size_t>(state.range(0));
+  const frame_shape& shape = shapes[state.range(0)];
+  const auto instances = static_cast<std::size_t>(state.range(1));
   disc::mapper_config cfg;
-  cfg.frontend.stride = 2;
-  disc::mapper<P> m(policy, cfg, C, C);
-  const frame<P> f(policy, 1);
+  cfg.frontend.stride = shape.stride;
+  disc::mapper<P> m(policy, cfg, shape.dino_channels, shape.clip_channels);
+  const frame<P> f(policy, shape, 1);
   for (std::size_t k = 0; m.map().alive_count() < instances; ++k)
     m.integrate(f.input(10.0f * static_cast<float>(k + 1)));
   m.integrate(f.input(0.0f));
@@ -86,11 +107,14 @@ void integrate(benchmark::State& state, const P& policy) {
   state.counters["broad_ms"] = sum.broad_phase_ms / n;
   state.counters["overlap_ms"] = sum.overlap_ms / n;
   state.counters["update_ms"] = sum.update_ms / n;
+  state.SetLabel(shape.name);
 }
 
 DISC_BENCH_BACKENDS(integrate, [](benchmark::internal::Benchmark* b, const auto& policy) {
-  b->Arg(0)->Arg(1000);
-  if (disc::is_cuda_policy_v<std::decay_t<decltype(policy)>>) b->Arg(10000)->Arg(50000);
+  const bool cuda = disc::is_cuda_policy_v<std::decay_t<decltype(policy)>>;
+  for (int shape : {0, 1})
+    for (int n : {0, 1000, 10000, 50000})
+      if (n <= 1000 || cuda) b->Args({shape, n});
   b->Iterations(10);
 });
 

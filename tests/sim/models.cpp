@@ -275,6 +275,16 @@ TEMPLATE_TEST_CASE("sim models: CLIP-like and DINO-like grids", "[sim][models]",
     REQUIRE(dn
             == disc::to_host(disc::host{}, hm.dino(disc::host{}, himg.view(), W, H, k).features));
     REQUIRE(cosine(g.data(), g.data(), C) == Approx(1.0f));
+    // The one instance that covers patch q of layout L, or 0 (background or several).
+    auto pure_id = [&](const disc::patch_layout& L, std::size_t q) {
+      std::set<std::uint32_t> ids;
+      const auto i = static_cast<std::uint32_t>(q / L.grid_cols),
+                 j = static_cast<std::uint32_t>(q % L.grid_cols);
+      for (auto y = L.row_begin(i); y < L.row_begin(i + 1); ++y)
+        for (auto x = L.col_begin(j); x < L.col_begin(j + 1); ++x)
+          ids.insert(frames[k][y * W + x]);
+      return ids.size() == 1 ? *ids.begin() : 0u;
+    };
     const auto L = clip.grid().layout();
     for (std::size_t q = 0; q < L.patch_count(); ++q) {
       REQUIRE(cosine(&f[q * C], &f[q * C], C) == Approx(1.0f).epsilon(1e-5));
@@ -283,14 +293,9 @@ TEMPLATE_TEST_CASE("sim models: CLIP-like and DINO-like grids", "[sim][models]",
         sq += double(f[q * C + c]) * f[q * C + c];
       REQUIRE(sq == Approx(1.0).epsilon(1e-5));
       // Patches covering one object instance: the best-matching text is its class's.
-      std::set<std::uint32_t> ids;
-      const auto i = static_cast<std::uint32_t>(q / L.grid_cols),
-                 j = static_cast<std::uint32_t>(q % L.grid_cols);
-      for (auto y = L.row_begin(i); y < L.row_begin(i + 1); ++y)
-        for (auto x = L.col_begin(j); x < L.col_begin(j + 1); ++x)
-          ids.insert(frames[k][y * W + x]);
-      if (ids.size() != 1 || *ids.begin() == 0) continue;
-      const std::uint32_t id = *ids.begin(), cls = w.scene.class_of(id);
+      const std::uint32_t id = pure_id(L, q);
+      if (id == 0) continue;
+      const std::uint32_t cls = w.scene.class_of(id);
       ++pure;
       std::uint32_t best = 0;
       float best_cos = -2;
@@ -299,7 +304,16 @@ TEMPLATE_TEST_CASE("sim models: CLIP-like and DINO-like grids", "[sim][models]",
         if (s > best_cos) best_cos = s, best = c;
       }
       right_class += best == cls;
-      // DINO: the same instance in another view is closer than other instances of its class.
+    }
+    // DINO, on its own (finer) grid: the same instance in another view is closer than other
+    // instances of its class.
+    const auto LD = dino.grid().layout();
+    REQUIRE(LD.grid_rows == m.config().features.dino_grid_rows);
+    REQUIRE(LD.grid_cols == m.config().features.dino_grid_cols);
+    for (std::size_t q = 0; q < LD.patch_count(); ++q) {
+      const std::uint32_t id = pure_id(LD, q);
+      if (id == 0) continue;
+      const std::uint32_t cls = w.scene.class_of(id);
       const float* d = &dn[q * D];
       if (!dino_of[id].empty()) same_instance += cosine(d, dino_of[id].data(), D), ++n_same;
       for (const auto& other : w.scene.instances)

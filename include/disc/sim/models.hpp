@@ -43,7 +43,12 @@ struct segmenter_config {
 /// The CLIP-like and DINO-like embeddings.
 struct feature_model_config {
   std::uint32_t clip_channels = 512, dino_channels = 384;
-  std::uint32_t grid_rows = 24, grid_cols = 32;  ///< patch grid of every frame
+  /// CLIP patch grid: ViT-L/14 at 336 px on the short side of a 4:3 frame (448 x 336).
+  std::uint32_t grid_rows = 24, grid_cols = 32;
+  /// DINO patch grid: DINOv2 ViT-S/14 (the paper's dinov2_vits14_reg) at the frame's own
+  /// resolution, 644 x 476 for 640 x 480. Finer than CLIP's: at CLIP's grid, a small object's
+  /// DINO descriptor is mostly the surface it stands on.
+  std::uint32_t dino_grid_rows = 34, dino_grid_cols = 46;
   float clip_instance_spread = 0.6f;  ///< instance offset norm relative to its class prototype
   float clip_view_noise = 0.25f;      ///< per-view patch noise norm (relative)
   float clip_bleed = 0.3f;            ///< mixing towards uniform in multi-instance patches
@@ -136,7 +141,7 @@ class simulated_models {
                              f.dino_channels,
                              f.dino_view_noise,
                              0.0f,
-                             {f.grid_rows, f.grid_cols, 0, 0}},
+                             {f.dino_grid_rows, f.dino_grid_cols, 0, 0}},
                             dino_.data(), "disc::sim::simulated_models::dino");
   }
   /// CLIP-like text embeddings, row = class id (class_count x clip_channels, host memory).

@@ -17,8 +17,9 @@ inline constexpr std::uint64_t key_class = 1ull << 40, key_instance = 2ull << 40
 inline void check_model_config(const model_config& c, const char* where) {
   const auto& f = c.features;
   const auto& g = c.segmenter;
-  require(f.clip_channels > 0 && f.dino_channels > 0 && f.grid_rows > 0 && f.grid_cols > 0, where,
-          "channel counts and grid sizes must be positive");
+  require(f.clip_channels > 0 && f.dino_channels > 0 && f.grid_rows > 0 && f.grid_cols > 0
+              && f.dino_grid_rows > 0 && f.dino_grid_cols > 0,
+          where, "channel counts and grid sizes must be positive");
   for (float v : {f.clip_instance_spread, f.clip_view_noise, f.dino_class_share, f.dino_view_noise,
                   f.text_noise, g.split_area, g.merge_area, g.confidence_spread})
     require(std::isfinite(v) && v >= 0, where, "model parameters must be finite and >= 0");

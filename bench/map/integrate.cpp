@@ -55,6 +55,8 @@ struct frame {
     clip = disc::to_buffer(policy, c);
     global = disc::to_buffer(policy, gl);
   }
+  std::uint32_t image_rows() const { return static_cast<std::uint32_t>(s.height); }
+  std::uint32_t image_cols() const { return static_cast<std::uint32_t>(s.width); }
   disc::frame_input<float> input(float x) const {
     const int w = s.width, h = s.height;
     disc::frame_input<float> in;
@@ -67,9 +69,8 @@ struct frame {
     in.depth = disc::depth_view::metres(depth, w, h);
     in.camera_to_world(0, 3) = x;
     in.masks = disc::frame_masks::from_labels(labels, 50, w, h);
-    const auto uw = static_cast<std::uint32_t>(w), uh = static_cast<std::uint32_t>(h);
-    in.dino = {dino, {}, s.rows, s.cols, s.dino_channels, uh, uw};
-    in.clip = {clip, global, s.rows, s.cols, s.clip_channels, uh, uw};
+    in.dino = {dino, {}, s.rows, s.cols, s.dino_channels, image_rows(), image_cols()};
+    in.clip = {clip, global, s.rows, s.cols, s.clip_channels, image_rows(), image_cols()};
     return in;
   }
 };

@@ -7,6 +7,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/checks.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/features/patch_grid.hpp>
 
@@ -34,6 +35,18 @@ void channel_means(const P& policy, view<const T> f, std::size_t patches, view<f
     mean[c] = sum / static_cast<float>(patches);
   });
 }
+
+/// (f_pc - mean_c)^2 of element i = p * channels + c of the grid.
+template <class T>
+struct squared_residual {
+  view<const T> f;
+  view<const float> mean;
+  std::size_t channels;
+  DISC_HD float operator()(std::size_t i) const {
+    const float r = to_float(f[i]) - mean[i % channels];
+    return r * r;
+  }
+};
 }  // namespace detail
 
 /// Writes D (rows * cols floats, row-major like the grid) to `out`, which must be in the policy's
@@ -54,16 +67,9 @@ void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
 
   buffer<float, memory_space_t<P>> mean(policy, channels);
   detail::channel_means(policy, grid.features, patches, mean.view());
-  auto f = grid.features;
-  auto m = view<const float>(mean.view());
-  for_each_index(policy, patches, [=] DISC_HD(std::size_t p) {
-    float sq = 0.0f;
-    for (std::size_t c = 0; c < channels; ++c) {
-      const float r = to_float(f[p * channels + c]) - m[c];
-      sq += r * r;
-    }
-    out[p] = sqrtf(sq);
-  });
+  detail::reduce_rows(policy, channels,
+                      detail::squared_residual<T>{grid.features, mean.view(), channels}, out);
+  transform(policy, out, out, [] DISC_HD(float sq) { return sqrtf(sq); });
   const float total = reduce(policy, out, 0.0f);
   const float scale = 1.0f / (total / static_cast<float>(patches) + config.epsilon);
   if (!(scale < INFINITY)) {

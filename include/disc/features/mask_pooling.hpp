@@ -8,6 +8,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/features/coverage.hpp>
 #include <disc/features/patch_grid.hpp>
 
@@ -44,33 +45,46 @@ struct pooling_config {
 
 namespace detail {
 
+// A mask's pixels, and its D-weighted pixels and coverage, summed over its patches.
+struct mask_sums {
+  std::uint32_t pixels = 0;
+  float d_pixels = 0, d_weight = 0;
+  DISC_HD friend mask_sums operator+(mask_sums a, mask_sums b) {
+    return {a.pixels + b.pixels, a.d_pixels + b.d_pixels, a.d_weight + b.d_weight};
+  }
+};
+
+// Coverage entry e's terms of mask_sums (D empty: pixels only).
+struct mask_sum_terms {
+  view<const std::uint32_t> patch, pixels;
+  view<const float> coverage, d;
+  DISC_HD mask_sums operator()(std::size_t e) const {
+    if (d.empty()) return {pixels[e], 0.0f, 0.0f};
+    const float dq = d[patch[e]];
+    return {pixels[e], static_cast<float>(pixels[e]) * dq, coverage[e] * dq};
+  }
+};
+
 // Per mask: |M|, the mean of D over its pixels, and whether D-weighting is possible.
 template <execution_policy P, memory_space M>
 void pool_mask_stats(const P& policy, const mask_coverage<M>& cov, view<const float> d,
                      pooled_masks<M>& out) {
-  auto off = cov.offsets.view();
-  auto patch = cov.patch.view();
-  auto pix = cov.pixels.view();
-  auto covv = cov.coverage.view();
+  buffer<mask_sums, M> sums(policy, cov.count);
+  reduce_segments(policy, cov.offsets.view(), cov.entries,
+                  mask_sum_terms{cov.patch.view(), cov.pixels.view(), cov.coverage.view(), d},
+                  sums.view());
+  auto sv = sums.view();
   auto pixels = out.pixels.view();
   auto mean_d = out.mean_distinctiveness.view();
   auto status = out.status.view();
   const bool has_d = !d.empty();
   for_each_index(policy, cov.count, [=] DISC_HD(std::size_t k) {
-    std::uint32_t n = 0;
-    float d_pixels = 0.0f, d_weight = 0.0f;
-    for (std::uint32_t e = off[k]; e < off[k + 1]; ++e) {
-      n += pix[e];
-      if (has_d) {
-        d_pixels += static_cast<float>(pix[e]) * d[patch[e]];
-        d_weight += covv[e] * d[patch[e]];
-      }
-    }
-    pixels[k] = n;
-    mean_d[k] = n > 0 ? d_pixels / static_cast<float>(n) : 0.0f;
-    status[k] = n == 0                          ? pool_status::no_pixels
-                : (has_d && !(d_weight > 0.0f)) ? pool_status::zero_weight
-                                                : pool_status::ok;
+    const mask_sums s = sv[k];
+    pixels[k] = s.pixels;
+    mean_d[k] = s.pixels > 0 ? s.d_pixels / static_cast<float>(s.pixels) : 0.0f;
+    status[k] = s.pixels == 0                     ? pool_status::no_pixels
+                : (has_d && !(s.d_weight > 0.0f)) ? pool_status::zero_weight
+                                                  : pool_status::ok;
   });
 }
 
@@ -96,23 +110,28 @@ void pool_weighted_sums(const P& policy, const mask_coverage<M>& cov, view<const
   });
 }
 
+// x * x of element i.
+struct square_of {
+  view<const float> x;
+  DISC_HD float operator()(std::size_t i) const { return x[i] * x[i]; }
+};
+
 template <execution_policy P, memory_space M>
 void normalize_pooled(const P& policy, pooled_masks<M>& out) {
-  auto feat = out.features.view();
-  auto status = out.status.view();
   const std::size_t channels = out.channels;
+  buffer<float, M> sq(policy, out.count);
+  reduce_rows(policy, channels, square_of{out.features.view()}, sq.view());
+  auto sqv = sq.view();
+  auto status = out.status.view();
   for_each_index(policy, out.count, [=] DISC_HD(std::size_t k) {
-    if (status[k] == pool_status::no_pixels) return;
-    float sq = 0.0f;
-    for (std::size_t c = 0; c < channels; ++c)
-      sq += feat[k * channels + c] * feat[k * channels + c];
-    if (!(sq > 0.0f)) {
+    if (status[k] != pool_status::no_pixels && !(sqv[k] > 0.0f))
       status[k] = pool_status::zero_feature;
-      return;
-    }
-    const float inv = 1.0f / sqrtf(sq);
-    for (std::size_t c = 0; c < channels; ++c)
-      feat[k * channels + c] *= inv;
+  });
+  auto feat = out.features.view();
+  for_each_index(policy, std::size_t{out.count} * channels, [=] DISC_HD(std::size_t i) {
+    const std::size_t k = i / channels;
+    if (status[k] == pool_status::ok || status[k] == pool_status::zero_weight)
+      feat[i] *= 1.0f / sqrtf(sqv[k]);
   });
 }
 

@@ -9,6 +9,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/features/mask_pooling.hpp>
 #include <disc/features/patch_grid.hpp>
@@ -53,6 +54,34 @@ DISC_HD inline float facing(const float* r, const float* n) {
   const float c = -(r[0] * n[0] + r[1] * n[1] + r[2] * n[2]) / (rn * nn);
   return c > 0.0f ? c : 0.0f;
 }
+
+/// S_angle's term of voxel v.
+struct facing_of_voxel {
+  view<const float> rays, normals;
+  DISC_HD float operator()(std::size_t v) const {
+    return facing(rays.data() + 3 * v, normals.data() + 3 * v);
+  }
+};
+
+/// Partial sums of x . g and x . x for a pooled feature x and the global embedding g.
+struct dot_and_norm {
+  float dot = 0, sq = 0;
+  DISC_HD friend dot_and_norm operator+(dot_and_norm a, dot_and_norm b) {
+    return {a.dot + b.dot, a.sq + b.sq};
+  }
+};
+
+/// Element i of the count x channels pooled features against the global embedding.
+template <class T>
+struct cosine_terms {
+  view<const float> features;
+  view<const T> global;
+  std::size_t channels;
+  DISC_HD dot_and_norm operator()(std::size_t i) const {
+    const float x = features[i];
+    return {x * to_float(global[i % channels]), x * x};
+  }
+};
 
 template <execution_policy P>
 void validate_geometry(const P& policy, const segment_geometry& g, std::uint32_t count,
@@ -105,35 +134,36 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
       0.0f);
   require(g_sq > 0.0f, where, "global_embedding has zero length");
 
-  buffer<quality_factors, memory_space_t<P>> out(policy, pooled.count);
+  using M = memory_space_t<P>;
+  const std::size_t channels = grid.channels;
+  buffer<detail::dot_and_norm, M> cosines(policy, pooled.count);
+  detail::reduce_rows(policy, channels,
+                      detail::cosine_terms<T>{pooled.features.view(), g, channels}, cosines.view());
+  const bool has_geometry = !geometry.offsets.empty();
+  buffer<float, M> facing(policy, has_geometry ? pooled.count : 0);
+  if (has_geometry)
+    detail::reduce_segments(policy, geometry.offsets, geometry.rays.size() / 3,
+                            detail::facing_of_voxel{geometry.rays, geometry.normals},
+                            facing.view());
+  buffer<quality_factors, M> out(policy, pooled.count);
   auto q = out.view();
-  auto feat = pooled.features.view();
+  auto cos_v = cosines.view();
+  auto facing_v = facing.view();
   auto pixels = pooled.pixels.view();
   auto mean_d = pooled.mean_distinctiveness.view();
-  const std::size_t channels = grid.channels;
   const float g_norm = std::sqrt(g_sq);
   const float frame = static_cast<float>(grid.layout().pixel_count());
-  const auto geo = geometry;
-  const bool has_geometry = !geometry.offsets.empty();
+  const auto off = geometry.offsets;
   const auto cfg = config;
   for_each_index(policy, pooled.count, [=] DISC_HD(std::size_t k) {
     quality_factors r{};
     if (pixels[k] != 0) {
       r.size = fminf(cfg.size_lambda * static_cast<float>(pixels[k]) / frame, cfg.size_cap);
       r.angle = cfg.angle_without_voxels;
-      if (has_geometry && geo.offsets[k + 1] > geo.offsets[k]) {
-        float sum = 0.0f;
-        for (std::uint32_t v = geo.offsets[k]; v < geo.offsets[k + 1]; ++v)
-          sum += detail::facing(geo.rays.data() + 3 * v, geo.normals.data() + 3 * v);
-        r.angle = sum / static_cast<float>(geo.offsets[k + 1] - geo.offsets[k]);
-      }
-      float dot = 0.0f, sq = 0.0f;
-      for (std::size_t c = 0; c < channels; ++c) {
-        const float x = feat[k * channels + c];
-        dot += x * to_float(g[c]);
-        sq += x * x;
-      }
-      const float cosine = sq > 0.0f ? dot / (sqrtf(sq) * g_norm) : 0.0f;
+      if (has_geometry && off[k + 1] > off[k])
+        r.angle = facing_v[k] / static_cast<float>(off[k + 1] - off[k]);
+      const detail::dot_and_norm c = cos_v[k];
+      const float cosine = c.sq > 0.0f ? c.dot / (sqrtf(c.sq) * g_norm) : 0.0f;
       r.sem = fminf(fmaxf(cosine, 0.0f), 1.0f);
       r.dist = cfg.dist_offset + cfg.dist_scale * mean_d[k];
       r.geo = r.size * r.angle;

@@ -1,0 +1,81 @@
+// Segmented reductions: one value per CSR segment (or per row of a dense matrix) from all of the
+// machine's threads. The per-segment loops they replace ran one thread per segment, which on a
+// GPU leaves a frame's 50 masks on 50 threads that each walk thousands of elements.
+#pragma once
+
+#include <disc/core/algorithm.hpp>
+#include <disc/core/buffer.hpp>
+#include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/thrust_policy.hpp>
+
+#include <thrust/iterator/counting_iterator.h>
+#include <thrust/iterator/transform_iterator.h>
+#include <thrust/reduce.h>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace disc::detail {
+
+/// The CSR segment of element i (a named functor: Thrust keeps it in an iterator type).
+struct segment_of_element {
+  view<const std::uint32_t> offsets;
+  DISC_HD std::uint32_t operator()(std::size_t i) const {
+    return segment_of(offsets, static_cast<std::int64_t>(i));
+  }
+};
+
+/// The row of element i of a row-major matrix with `cols` columns.
+struct row_of_element {
+  std::size_t cols;
+  DISC_HD std::uint32_t operator()(std::size_t i) const {
+    return static_cast<std::uint32_t>(i / cols);
+  }
+};
+
+/// Reduces f(i) over the runs of equal key(i) for i in [0, n); writes each run's key and value
+/// and returns the number of runs. Blocks for the count.
+template <class P, class Key, class F, class T, class Op>
+std::size_t reduce_runs(const P& policy, std::size_t n, Key key, F f, Op op,
+                        view<std::uint32_t> keys_out, view<T> values_out) {
+  if (n == 0) return 0;
+  return with_thrust(policy, "disc::reduce_segments", [&](auto&& tp) {
+    const thrust::counting_iterator<std::size_t> first(0);
+    auto k = thrust::make_transform_iterator(first, key);
+    auto v = thrust::make_transform_iterator(first, f);
+    const auto ends = thrust::reduce_by_key(tp, k, k + static_cast<std::ptrdiff_t>(n), v,
+                                            keys_out.begin(), values_out.begin(), equal_to{}, op);
+    return static_cast<std::size_t>(ends.first - keys_out.begin());
+  });
+}
+
+/// out[s] = the op-reduction of f(i) over segment s, i in [offsets[s], offsets[s + 1]), or
+/// `empty` for a segment without elements. offsets holds out.size() + 1 nondecreasing values
+/// ending at `total` (the caller's invariant; not checked). Blocks.
+template <class P, class F, class T, class Op = plus>
+void reduce_segments(const P& policy, view<const std::uint32_t> offsets, std::size_t total, F f,
+                     view<T> out, T empty = T{}, Op op = {}) {
+  using M = memory_space_t<P>;
+  fill(policy, out, empty);
+  if (total == 0 || out.empty()) return;
+  const std::size_t most = total < out.size() ? total : out.size();
+  buffer<std::uint32_t, M> keys(policy, most);
+  buffer<T, M> values(policy, most);
+  const std::size_t runs =
+      reduce_runs(policy, total, segment_of_element{offsets}, f, op, keys.view(), values.view());
+  scatter(policy, values.view().first(runs), keys.view().first(runs), out);
+}
+
+/// out[r] = the op-reduction of f(r * cols + c) over c in [0, cols), for the out.size() rows of
+/// a row-major matrix; `empty` for every row when cols is 0. Blocks.
+template <class P, class F, class T, class Op = plus>
+void reduce_rows(const P& policy, std::size_t cols, F f, view<T> out, T empty = T{}, Op op = {}) {
+  if (cols == 0 || out.empty()) {
+    fill(policy, out, empty);
+    return;
+  }
+  buffer<std::uint32_t, memory_space_t<P>> keys(policy, out.size());
+  reduce_runs(policy, out.size() * cols, row_of_element{cols}, f, op, keys.view(), out);
+}
+
+}  // namespace disc::detail

@@ -33,8 +33,10 @@ void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t m
   });
 }
 
-/// Unites every core point with its core neighbours of smaller input index; afterwards
-/// parent[i] is the smallest input index of core point i's component (non-core: parent[i] = i).
+/// Unites every pair of core points within eps; afterwards parent[i] is the smallest input index
+/// of core point i's component (non-core: parent[i] = i). Each pair is visited from one side only:
+/// columns 0-3 are the (dx, dy) < (0, 0) half of the 3 x 3, and column 4 (dx = dy = 0) holds the
+/// z-1, z, z+1 cells in sorted order, whose points before j are the other half.
 template <class P>
 void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
                         view<const std::uint8_t> sorted_core, view<std::uint32_t> parent) {
@@ -43,13 +45,12 @@ void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
     if (!sorted_core[j]) return;
     const std::uint32_t i = g.order[j];
     const vec3f p = g.points[j];
-    for (int c = 0; c < 9; ++c) {
+    for (int c = 0; c < 5; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
-      for (std::uint32_t k = b; k < e; ++k) {
-        const std::uint32_t o = g.order[k];
-        if (o < i && sorted_core[k] && within_eps(p, g.points[k], eps2)) uf_unite(parent, i, o);
-      }
+      if (c == 4) e = static_cast<std::uint32_t>(j);
+      for (std::uint32_t k = b; k < e; ++k)
+        if (sorted_core[k] && within_eps(p, g.points[k], eps2)) uf_unite(parent, i, g.order[k]);
     }
   });
   uf_flatten(policy, parent);  // non-core points are their own roots

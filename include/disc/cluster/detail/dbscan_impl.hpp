@@ -49,8 +49,12 @@ void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
       if (c == 4) e = static_cast<std::uint32_t>(j);
-      for (std::uint32_t k = b; k < e; ++k)
-        if (sorted_core[k] && within_eps(p, g.points[k], eps2)) uf_unite(parent, i, g.order[k]);
+      for (std::uint32_t k = b; k < e; ++k) {
+        if (!sorted_core[k] || !within_eps(p, g.points[k], eps2)) continue;
+        // Equal parents are a common ancestor: the pair is already in one set, no finds needed.
+        const std::uint32_t o = g.order[k];
+        if (atomic_load(parent[i]) != atomic_load(parent[o])) uf_unite(parent, i, o);
+      }
     }
   });
   uf_flatten(policy, parent);  // non-core points are their own roots

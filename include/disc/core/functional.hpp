@@ -1,7 +1,11 @@
-// Binary operators for reductions, scans and the hash map's insert_or_apply.
+// Binary operators for reductions, scans and the hash map's insert_or_apply, and the small
+// predicates that several modules hand to count_if, copy_if and select_indices.
 #pragma once
 
 #include <disc/core/config.hpp>
+#include <disc/core/view.hpp>
+
+#include <cstdint>
 
 namespace disc {
 
@@ -35,6 +39,33 @@ struct equal_to {
   DISC_HD constexpr bool operator()(const T& a, const T& b) const {
     return a == b;
   }
+};
+
+/// x < bound, e.g. an index below a size.
+template <class T>
+struct is_less_than {
+  T bound;
+  template <class U>
+  DISC_HD constexpr bool operator()(U x) const {
+    return x < bound;
+  }
+};
+
+/// x >= bound, e.g. an index out of range of a size.
+template <class T>
+struct is_at_least {
+  T bound;
+  template <class U>
+  DISC_HD constexpr bool operator()(U x) const {
+    return x >= bound;
+  }
+};
+
+/// values[i] != 0: the index predicate of select_indices over a flag or count array.
+template <class T>
+struct is_nonzero_at {
+  view<const T> values;
+  DISC_HD bool operator()(std::uint32_t i) const { return values[i] != 0; }
 };
 
 }  // namespace disc

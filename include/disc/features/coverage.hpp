@@ -10,6 +10,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/features/patch_grid.hpp>
 
@@ -49,6 +50,12 @@ struct mask_coverage {
 
 namespace detail {
 
+/// Whether label l lies outside [0, n].
+struct is_label_out_of_range {
+  std::int32_t n;
+  DISC_HD bool operator()(std::int32_t l) const { return l < 0 || l > n; }
+};
+
 template <execution_policy P>
 void validate_masks(const P& policy, const mask_set& masks, std::string_view where) {
   const std::size_t hw = masks.pixel_count();
@@ -65,11 +72,52 @@ void validate_masks(const P& policy, const mask_set& masks, std::string_view whe
   detail::require_accessible(policy, masks.binary, where, "binary");
   if (masks.labels.empty()) return;
   const auto n = static_cast<std::int32_t>(masks.count);
-  const std::size_t bad =
-      count_if(policy, masks.labels, [=] DISC_HD(std::int32_t l) { return l < 0 || l > n; });
+  const std::size_t bad = count_if(policy, masks.labels, is_label_out_of_range{n});
   require(bad == 0, where,
           std::to_string(bad) + " labels lie outside [0, " + std::to_string(n) + "]");
 }
+
+/// Counts pixel p in the (mask, patch) counter of its label's mask (label 0: none).
+struct count_labelled_pixel {
+  view<const std::int32_t> labels;
+  view<std::uint32_t> cv;
+  std::size_t patches;
+  patch_layout layout;
+  DISC_HD void operator()(std::size_t p) const {
+    const std::int32_t l = labels[p];
+    if (l > 0) atomic_fetch_add(cv[(std::size_t(l) - 1) * patches + layout.patch_of_pixel(p)], 1u);
+  }
+};
+
+/// Counts byte e = mask * hw + p of the binary masks in its (mask, patch) counter, unless pixel p
+/// has a label (which has priority).
+struct count_binary_pixel {
+  view<const std::int32_t> labels;
+  view<const std::uint8_t> binary;
+  view<std::uint32_t> cv;
+  std::size_t hw, patches;
+  patch_layout layout;
+  DISC_HD void operator()(std::size_t e) const {
+    const std::size_t p = e % hw;
+    if (binary[e] != 0 && (labels.empty() || labels[p] == 0))
+      atomic_fetch_add(cv[(e / hw) * patches + layout.patch_of_pixel(p)], 1u);
+  }
+};
+
+/// Writes coverage entry e (patch, pixels and fraction) from the nonzero counter key kv[e].
+struct write_coverage_entry {
+  view<const std::uint32_t> kv, ccv;
+  view<std::uint32_t> pv, nv;
+  view<float> fv;
+  std::size_t patches;
+  patch_layout layout;
+  DISC_HD void operator()(std::size_t e) const {
+    const std::uint32_t q = kv[e] % static_cast<std::uint32_t>(patches);
+    pv[e] = q;
+    nv[e] = ccv[kv[e]];
+    fv[e] = static_cast<float>(nv[e]) / static_cast<float>(layout.patch_pixels(q));
+  }
+};
 
 }  // namespace detail
 
@@ -100,29 +148,19 @@ mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, const patch_l
 
   buffer<std::uint32_t, M> counts(policy, slots);
   fill(policy, counts, std::uint32_t{0});
-  auto cv = counts.view();
   const auto labels = masks.labels;
   const auto binary = masks.binary;
   const std::size_t hw = masks.pixel_count();
-  if (!labels.empty()) {
-    for_each_index(policy, hw, [=] DISC_HD(std::size_t p) {
-      const std::int32_t l = labels[p];
-      if (l > 0)
-        atomic_fetch_add(cv[(std::size_t(l) - 1) * patches + layout.patch_of_pixel(p)], 1u);
-    });
-  }
+  if (!labels.empty())
+    for_each_index(policy, hw,
+                   detail::count_labelled_pixel{labels, counts.view(), patches, layout});
   if (!binary.empty()) {
-    for_each_index(policy, binary.size(), [=] DISC_HD(std::size_t e) {
-      const std::size_t p = e % hw;
-      if (binary[e] != 0 && (labels.empty() || labels[p] == 0))
-        atomic_fetch_add(cv[(e / hw) * patches + layout.patch_of_pixel(p)], 1u);
-    });
+    for_each_index(policy, binary.size(),
+                   detail::count_binary_pixel{labels, binary, counts.view(), hw, patches, layout});
   }
 
   buffer<std::uint32_t, M> keys(policy, slots);
-  const auto ccv = view<const std::uint32_t>(cv);
-  out.entries =
-      select_indices(policy, slots, keys, [=] DISC_HD(std::uint32_t s) { return ccv[s] != 0; });
+  out.entries = select_indices(policy, slots, keys, is_nonzero_at<std::uint32_t>{counts.view()});
   auto kv = keys.view().first(out.entries);
   // offsets[k] = the first entry whose key is >= k * patches.
   buffer<std::uint32_t, M> starts(policy, std::size_t{masks.count} + 1);
@@ -132,15 +170,10 @@ mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, const patch_l
   out.patch = buffer<std::uint32_t, M>(policy, out.entries);
   out.pixels = buffer<std::uint32_t, M>(policy, out.entries);
   out.coverage = buffer<float, M>(policy, out.entries);
-  auto pv = out.patch.view();
-  auto nv = out.pixels.view();
-  auto fv = out.coverage.view();
-  for_each_index(policy, out.entries, [=] DISC_HD(std::size_t e) {
-    const std::uint32_t q = kv[e] % static_cast<std::uint32_t>(patches);
-    pv[e] = q;
-    nv[e] = ccv[kv[e]];
-    fv[e] = static_cast<float>(nv[e]) / static_cast<float>(layout.patch_pixels(q));
-  });
+  for_each_index(
+      policy, out.entries,
+      detail::write_coverage_entry{kv, counts.view(), out.patch.view(), out.pixels.view(),
+                                   out.coverage.view(), patches, layout});
   return out;
 }
 

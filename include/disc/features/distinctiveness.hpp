@@ -23,17 +23,27 @@ struct distinctiveness_config {
 };
 
 namespace detail {
+/// mean[c] = average over patches of f[p][c], summed in patch order.
+template <class T>
+struct write_channel_mean {
+  view<const T> f;
+  std::size_t patches;
+  view<float> mean;
+  std::size_t channels;
+  DISC_HD void operator()(std::size_t c) const {
+    float sum = 0.0f;
+    for (std::size_t p = 0; p < patches; ++p)
+      sum += to_float(f[p * channels + c]);
+    mean[c] = sum / static_cast<float>(patches);
+  }
+};
+
 /// mean[c] = average over patches of f[p][c]; one thread per channel, so threads of a warp read
 /// neighbouring channels of one patch (coalesced).
 template <execution_policy P, feature_scalar T>
 void channel_means(const P& policy, view<const T> f, std::size_t patches, view<float> mean) {
   const std::size_t channels = mean.size();
-  for_each_index(policy, channels, [=] DISC_HD(std::size_t c) {
-    float sum = 0.0f;
-    for (std::size_t p = 0; p < patches; ++p)
-      sum += to_float(f[p * channels + c]);
-    mean[c] = sum / static_cast<float>(patches);
-  });
+  for_each_index(policy, channels, write_channel_mean<T>{f, patches, mean, channels});
 }
 
 /// (f_pc - mean_c)^2 of element i = p * channels + c of the grid.
@@ -46,6 +56,17 @@ struct squared_residual {
     const float r = to_float(f[i]) - mean[i % channels];
     return r * r;
   }
+};
+
+/// sqrtf(x): a residual's length from its square.
+struct square_root {
+  DISC_HD float operator()(float sq) const { return sqrtf(sq); }
+};
+
+/// x * scale.
+struct scaled_by {
+  float scale;
+  DISC_HD float operator()(float x) const { return x * scale; }
 };
 }  // namespace detail
 
@@ -69,7 +90,7 @@ void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
   detail::channel_means(policy, grid.features, patches, mean.view());
   detail::reduce_rows(policy, channels,
                       detail::squared_residual<T>{grid.features, mean.view(), channels}, out);
-  transform(policy, out, out, [] DISC_HD(float sq) { return sqrtf(sq); });
+  transform(policy, out, out, detail::square_root{});
   const float total = reduce(policy, out, 0.0f);
   const float scale = 1.0f / (total / static_cast<float>(patches) + config.epsilon);
   if (!(scale < INFINITY)) {
@@ -77,7 +98,7 @@ void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
     fill(policy, out, 0.0f);
     return;
   }
-  transform(policy, out, out, [=] DISC_HD(float x) { return x * scale; });
+  transform(policy, out, out, detail::scaled_by{scale});
 }
 
 }  // namespace disc

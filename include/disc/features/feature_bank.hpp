@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/features/detail/bank_ops.hpp>
 #include <disc/features/detail/fold.hpp>
@@ -18,6 +19,43 @@
 #include <string>
 
 namespace disc {
+
+namespace detail {
+/// Element i of the c-channel rows `from` written to the same channel of row keep[i / c] of `to`:
+/// the inverse of gather_row_element, for feature_bank::restore_rows.
+template <class T>
+struct scatter_row_element {
+  view<const std::uint32_t> keep;
+  view<T> to;
+  view<const T> from;
+  std::size_t c;
+  DISC_HD void operator()(std::size_t i) const {
+    to[std::size_t{keep[i / c]} * c + i % c] = from[i];
+  }
+};
+
+/// The saved scalar state i (quality, weight, count) written back to instance iv[i].
+struct restore_saved_state {
+  view<const std::uint32_t> iv;
+  view<const float> qv, wv;
+  view<const std::uint32_t> cv;
+  view<float> dq, dw;
+  view<std::uint32_t> dc;
+  DISC_HD void operator()(std::size_t i) const {
+    dq[iv[i]] = qv[i];
+    dw[iv[i]] = wv[i];
+    dc[iv[i]] = cv[i];
+  }
+};
+
+/// 1 when weight w[i] is negative or not finite, else 0.
+struct is_bad_weight_at {
+  view<const float> w;
+  DISC_HD std::size_t operator()(std::size_t i) const {
+    return w[i] >= 0.0f && w[i] <= std::numeric_limits<float>::max() ? 0u : 1u;
+  }
+};
+}  // namespace detail
 
 /// N x C features of element type T (float or disc::half) in memory space M, contiguous and
 /// row-major (row i is instance i), plus per-instance quality, weight and count. Capacity grows
@@ -82,20 +120,16 @@ class feature_bank {
   /// `disc::error` on allocation failure (bank unchanged either way).
   template <policy_for<M> P>
   saved_rows save_rows(const P& policy, view<const std::uint32_t> ids) const {
-    const std::size_t n_all = size_;
     saved_rows s{buffer<std::uint32_t, M>(policy, ids.size()), {}, {}, {}, {}, size_};
-    s.ids.resize(policy,
-                 copy_if(policy, ids, s.ids, [=] DISC_HD(std::uint32_t i) { return i < n_all; }));
+    s.ids.resize(policy, copy_if(policy, ids, s.ids, is_less_than<std::size_t>{size_}));
     const std::size_t n = s.ids.size(), c = channels_;
     s.features = buffer<T, M>(policy, n * c);
     s.quality = buffer<float, M>(policy, n);
     s.weight = buffer<float, M>(policy, n);
     s.count = buffer<std::uint32_t, M>(policy, n);
     auto iv = s.ids.view();
-    auto fv = s.features.view();
-    auto src = features_.view();
     for_each_index(policy, n * c,
-                   [=] DISC_HD(std::size_t i) { fv[i] = src[std::size_t{iv[i / c]} * c + i % c]; });
+                   detail::gather_row_element<T>{iv, s.features.view(), features_.view(), c});
     gather(policy, iv, quality_.view().first(size_), s.quality);
     gather(policy, iv, weight_.view().first(size_), s.weight);
     gather(policy, iv, count_.view().first(size_), s.count);
@@ -106,22 +140,13 @@ class feature_bank {
   template <policy_for<M> P>
   void restore_rows(const P& policy, const saved_rows& s) {
     const std::size_t n = s.ids.size(), c = channels_;
-    auto iv = s.ids.view();
-    auto fv = s.features.view();
-    auto qv = s.quality.view();
-    auto wv = s.weight.view();
-    auto cv = s.count.view();
-    auto df = features_.view();
-    auto dq = quality_.view();
-    auto dw = weight_.view();
-    auto dc = count_.view();
-    for_each_index(policy, n * c,
-                   [=] DISC_HD(std::size_t i) { df[std::size_t{iv[i / c]} * c + i % c] = fv[i]; });
-    for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-      dq[iv[i]] = qv[i];
-      dw[iv[i]] = wv[i];
-      dc[iv[i]] = cv[i];
-    });
+    for_each_index(
+        policy, n * c,
+        detail::scatter_row_element<T>{s.ids.view(), features_.view(), s.features.view(), c});
+    for_each_index(
+        policy, n,
+        detail::restore_saved_state{s.ids.view(), s.quality.view(), s.weight.view(), s.count.view(),
+                                    quality_.view(), weight_.view(), count_.view()});
     size_ = s.size;
   }
 
@@ -160,12 +185,8 @@ class feature_bank {
     detail::require_equal_sizes(c.size(), size_, where, "counts", "size()");
     detail::require_accessible(policy, w, where, "weights");
     detail::require_accessible(policy, c, where, "counts");
-    const std::size_t bad = transform_reduce(
-        policy, size_,
-        [=] DISC_HD(std::size_t i) -> std::size_t {
-          return w[i] >= 0.0f && w[i] <= std::numeric_limits<float>::max() ? 0u : 1u;
-        },
-        std::size_t{0}, plus{});
+    const std::size_t bad =
+        transform_reduce(policy, size_, detail::is_bad_weight_at{w}, std::size_t{0}, plus{});
     require(bad == 0, where, std::to_string(bad) + " weights are negative or not finite");
     copy(policy, w, weight_.view().first(size_));
     copy(policy, c, count_.view().first(size_));

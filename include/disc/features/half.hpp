@@ -108,4 +108,16 @@ DISC_HD inline T from_float(float x) {
   }
 }
 
+namespace detail {
+/// A feature element (float or half) stored as T, through float: exact widening, rounded
+/// narrowing.
+template <feature_scalar T>
+struct convert_feature {
+  template <class U>
+  DISC_HD T operator()(U x) const {
+    return from_float<T>(to_float(x));
+  }
+};
+}  // namespace detail
+
 }  // namespace disc

@@ -9,6 +9,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/segmented_reduce.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/features/coverage.hpp>
 #include <disc/features/patch_grid.hpp>
 
@@ -65,6 +66,23 @@ struct mask_sum_terms {
   }
 };
 
+// Writes mask k's pixel count, mean D and status from its mask_sums.
+struct write_mask_stats {
+  view<const mask_sums> sv;
+  view<std::uint32_t> pixels;
+  view<float> mean_d;
+  view<pool_status> status;
+  bool has_d;
+  DISC_HD void operator()(std::size_t k) const {
+    const mask_sums s = sv[k];
+    pixels[k] = s.pixels;
+    mean_d[k] = s.pixels > 0 ? s.d_pixels / static_cast<float>(s.pixels) : 0.0f;
+    status[k] = s.pixels == 0                     ? pool_status::no_pixels
+                : (has_d && !(s.d_weight > 0.0f)) ? pool_status::zero_weight
+                                                  : pool_status::ok;
+  }
+};
+
 // Per mask: |M|, the mean of D over its pixels, and whether D-weighting is possible.
 template <execution_policy P, memory_space M>
 void pool_mask_stats(const P& policy, const mask_coverage<M>& cov, view<const float> d,
@@ -73,31 +91,23 @@ void pool_mask_stats(const P& policy, const mask_coverage<M>& cov, view<const fl
   reduce_segments(policy, cov.offsets.view(), cov.entries,
                   mask_sum_terms{cov.patch.view(), cov.pixels.view(), cov.coverage.view(), d},
                   sums.view());
-  auto sv = sums.view();
-  auto pixels = out.pixels.view();
-  auto mean_d = out.mean_distinctiveness.view();
-  auto status = out.status.view();
-  const bool has_d = !d.empty();
-  for_each_index(policy, cov.count, [=] DISC_HD(std::size_t k) {
-    const mask_sums s = sv[k];
-    pixels[k] = s.pixels;
-    mean_d[k] = s.pixels > 0 ? s.d_pixels / static_cast<float>(s.pixels) : 0.0f;
-    status[k] = s.pixels == 0                     ? pool_status::no_pixels
-                : (has_d && !(s.d_weight > 0.0f)) ? pool_status::zero_weight
-                                                  : pool_status::ok;
-  });
+  for_each_index(policy, cov.count,
+                 write_mask_stats{sums.view(), out.pixels.view(), out.mean_distinctiveness.view(),
+                                  out.status.view(), !d.empty()});
 }
 
-// One thread per (mask, channel): neighbouring threads read neighbouring channels of a patch.
-template <execution_policy P, feature_scalar T, memory_space M>
-void pool_weighted_sums(const P& policy, const mask_coverage<M>& cov, view<const T> f,
-                        std::size_t channels, view<const float> d, pooled_masks<M>& out) {
-  auto off = cov.offsets.view();
-  auto patch = cov.patch.view();
-  auto covv = cov.coverage.view();
-  auto status = out.status.view();
-  auto feat = out.features.view();
-  for_each_index(policy, std::size_t{cov.count} * channels, [=] DISC_HD(std::size_t i) {
+// Element i = k * channels + c of the pooled features: the weighted mean of channel c over mask
+// k's patches (D-weighted when mask k's status allows it).
+template <class T>
+struct weighted_mean_over_mask {
+  view<const std::uint32_t> off, patch;
+  view<const float> covv;
+  view<const pool_status> status;
+  view<float> feat;
+  view<const T> f;
+  std::size_t channels;
+  view<const float> d;
+  DISC_HD void operator()(std::size_t i) const {
     const std::size_t k = i / channels, c = i % channels;
     const bool use_d = !d.empty() && status[k] == pool_status::ok;
     float sum = 0.0f, weight = 0.0f;
@@ -107,32 +117,50 @@ void pool_weighted_sums(const P& policy, const mask_coverage<M>& cov, view<const
       weight += w;
     }
     feat[i] = weight > 0.0f ? sum / weight : 0.0f;
-  });
+  }
+};
+
+// One thread per (mask, channel): neighbouring threads read neighbouring channels of a patch.
+template <execution_policy P, feature_scalar T, memory_space M>
+void pool_weighted_sums(const P& policy, const mask_coverage<M>& cov, view<const T> f,
+                        std::size_t channels, view<const float> d, pooled_masks<M>& out) {
+  for_each_index(
+      policy, std::size_t{cov.count} * channels,
+      weighted_mean_over_mask<T>{cov.offsets.view(), cov.patch.view(), cov.coverage.view(),
+                                 out.status.view(), out.features.view(), f, channels, d});
 }
 
-// x * x of element i.
-struct square_of {
-  view<const float> x;
-  DISC_HD float operator()(std::size_t i) const { return x[i] * x[i]; }
+// Marks mask k zero_feature when it has pixels but its pooled feature has zero length sqv[k].
+struct mark_zero_feature {
+  view<const float> sqv;
+  view<pool_status> status;
+  DISC_HD void operator()(std::size_t k) const {
+    if (status[k] != pool_status::no_pixels && !(sqv[k] > 0.0f))
+      status[k] = pool_status::zero_feature;
+  }
+};
+
+// Divides element i = k * channels + c by mask k's feature length, for masks that pooled.
+struct scale_to_unit_length {
+  view<const float> sqv;
+  view<const pool_status> status;
+  view<float> feat;
+  std::size_t channels;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::size_t k = i / channels;
+    if (status[k] == pool_status::ok || status[k] == pool_status::zero_weight)
+      feat[i] *= 1.0f / sqrtf(sqv[k]);
+  }
 };
 
 template <execution_policy P, memory_space M>
 void normalize_pooled(const P& policy, pooled_masks<M>& out) {
   const std::size_t channels = out.channels;
   buffer<float, M> sq(policy, out.count);
-  reduce_rows(policy, channels, square_of{out.features.view()}, sq.view());
-  auto sqv = sq.view();
-  auto status = out.status.view();
-  for_each_index(policy, out.count, [=] DISC_HD(std::size_t k) {
-    if (status[k] != pool_status::no_pixels && !(sqv[k] > 0.0f))
-      status[k] = pool_status::zero_feature;
-  });
-  auto feat = out.features.view();
-  for_each_index(policy, std::size_t{out.count} * channels, [=] DISC_HD(std::size_t i) {
-    const std::size_t k = i / channels;
-    if (status[k] == pool_status::ok || status[k] == pool_status::zero_weight)
-      feat[i] *= 1.0f / sqrtf(sqv[k]);
-  });
+  reduce_rows(policy, channels, square_of<float>{out.features.view()}, sq.view());
+  for_each_index(policy, out.count, mark_zero_feature{sq.view(), out.status.view()});
+  for_each_index(policy, std::size_t{out.count} * channels,
+                 scale_to_unit_length{sq.view(), out.status.view(), out.features.view(), channels});
 }
 
 }  // namespace detail
@@ -161,7 +189,7 @@ pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>&
   const auto patches = static_cast<std::uint32_t>(grid.patch_count());
   const std::size_t foreign =
       count_if(policy, view<const std::uint32_t>(cov.patch.view()).first(cov.entries),
-               [=] DISC_HD(std::uint32_t q) { return q >= patches; });
+               is_at_least<std::uint32_t>{patches});
   require(foreign == 0, where,
           std::to_string(foreign) + " coverage entries name patches outside the grid's "
               + std::to_string(patches) + " (coverage of another grid?)");

@@ -77,16 +77,27 @@ struct patch_grid {
 
 namespace detail {
 
+/// x[i] * x[i] (as float): the terms of a squared L2 norm.
+template <feature_scalar T>
+struct square_of {
+  view<const T> x;
+  DISC_HD float operator()(std::size_t i) const { return to_float(x[i]) * to_float(x[i]); }
+};
+
+/// 1 where v[i] is NaN or infinite, else 0: the terms of count_non_finite.
+template <feature_scalar T>
+struct is_non_finite_at {
+  view<const T> v;
+  DISC_HD std::size_t operator()(std::size_t i) const {
+    const float x = to_float(v[i]);
+    return (x - x == 0.0f) ? 0 : 1;  // false for NaN and +-inf, and immune to -ffast-math
+  }
+};
+
 /// The number of non-finite values in `v`. Blocks.
 template <execution_policy P, feature_scalar T>
 std::size_t count_non_finite(const P& policy, view<const T> v) {
-  return transform_reduce(
-      policy, v.size(),
-      [=] DISC_HD(std::size_t i) -> std::size_t {
-        const float x = to_float(v[i]);
-        return (x - x == 0.0f) ? 0 : 1;  // false for NaN and +-inf, and immune to -ffast-math
-      },
-      std::size_t{0});
+  return transform_reduce(policy, v.size(), is_non_finite_at<T>{v}, std::size_t{0});
 }
 
 template <execution_policy P, feature_scalar T>

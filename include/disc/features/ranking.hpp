@@ -18,16 +18,41 @@
 namespace disc {
 
 namespace detail {
-/// Row-wise inverse L2 norms (0 for a zero row, so its cosine scores are 0, not NaN).
-template <execution_policy P, feature_scalar T>
-void inverse_row_norms(const P& policy, view<const T> x, std::size_t channels, view<float> out) {
-  for_each_index(policy, out.size(), [=] DISC_HD(std::size_t r) {
+/// out[r] = 1 / |row r of x| (0 for a zero row).
+template <class T>
+struct write_inverse_row_norm {
+  view<const T> x;
+  std::size_t channels;
+  view<float> out;
+  DISC_HD void operator()(std::size_t r) const {
     float sq = 0.0f;
     for (std::size_t c = 0; c < channels; ++c)
       sq += to_float(x[r * channels + c]) * to_float(x[r * channels + c]);
     out[r] = sq > 0.0f ? 1.0f / sqrtf(sq) : 0.0f;
-  });
+  }
+};
+
+/// Row-wise inverse L2 norms (0 for a zero row, so its cosine scores are 0, not NaN).
+template <execution_policy P, feature_scalar T>
+void inverse_row_norms(const P& policy, view<const T> x, std::size_t channels, view<float> out) {
+  for_each_index(policy, out.size(), write_inverse_row_norm<T>{x, channels, out});
 }
+
+/// ut[i] = text[i] * ti[i / c]: the text rows scaled to unit length before the GEMM.
+struct write_unit_text {
+  view<float> ut;
+  view<const float> text, ti;
+  std::size_t c;
+  DISC_HD void operator()(std::size_t i) const { ut[i] = text[i] * ti[i / c]; }
+};
+
+/// scores[i] *= bi[i / t]: the GEMM's dot products divided by the bank rows' lengths.
+struct scale_by_row_inverse {
+  view<float> scores;
+  view<const float> bi;
+  std::size_t t;
+  DISC_HD void operator()(std::size_t i) const { scores[i] *= bi[i / t]; }
+};
 }  // namespace detail
 
 /// scores[i * T + t] = cos(features row i, text row t) for N = features.size() / channels
@@ -61,13 +86,11 @@ void cosine_scores(const P& policy, view<const T> features, std::uint32_t channe
   buffer<float, M> text_inv(policy, t), bank_inv(policy, n), unit_text(policy, text.size());
   detail::inverse_row_norms(policy, text, channels, text_inv.view());
   detail::inverse_row_norms(policy, features, channels, bank_inv.view());
-  auto ti = text_inv.view();
   auto ut = unit_text.view();
   const std::size_t c = channels;
-  for_each_index(policy, text.size(), [=] DISC_HD(std::size_t i) { ut[i] = text[i] * ti[i / c]; });
+  for_each_index(policy, text.size(), detail::write_unit_text{ut, text, text_inv.view(), c});
   detail::gemm_abt(policy, features, view<const float>(ut), scores, n, t, c);
-  auto bi = bank_inv.view();
-  for_each_index(policy, scores.size(), [=] DISC_HD(std::size_t i) { scores[i] *= bi[i / t]; });
+  for_each_index(policy, scores.size(), detail::scale_by_row_inverse{scores, bank_inv.view(), t});
 }
 
 /// cosine_scores over the bank's instances.
@@ -99,6 +122,31 @@ void top_k(const P& policy, Scores&& scores_arg, std::size_t instances, std::siz
   detail::top_k_columns(policy, scores, instances, queries, k, ids, values);
 }
 
+namespace detail {
+/// best[i], best_score[i] = the first highest-scoring class of instance i that is not excluded.
+struct write_best_class {
+  view<const float> scores;
+  std::size_t classes;
+  view<const std::uint8_t> excluded;
+  view<std::uint32_t> best;
+  view<float> best_score;
+  DISC_HD void operator()(std::size_t i) const {
+    std::uint32_t arg = no_index;
+    float top = -INFINITY;
+    for (std::size_t t = 0; t < classes; ++t) {
+      if (!excluded.empty() && excluded[t] != 0) continue;
+      const float s = scores[i * classes + t];
+      if (arg == no_index || s > top) {
+        arg = static_cast<std::uint32_t>(t);
+        top = s;
+      }
+    }
+    best[i] = arg;
+    best_score[i] = top;
+  }
+};
+}  // namespace detail
+
 /// best[i], best_score[i]: the highest-scoring class of instance i over the classes t with
 /// excluded[t] == 0 (`excluded` may be empty: none), the lowest class index on ties; no_index and
 /// -infinity when every class is excluded. Throws `disc::error` ("disc::best_class: ...") on
@@ -122,20 +170,8 @@ void best_class(const P& policy, Scores&& scores_arg, std::size_t instances, std
   detail::require_accessible(policy, excluded, where, "excluded");
   detail::require_accessible(policy, best, where, "best");
   detail::require_accessible(policy, best_score, where, "best_score");
-  for_each_index(policy, instances, [=] DISC_HD(std::size_t i) {
-    std::uint32_t arg = no_index;
-    float top = -INFINITY;
-    for (std::size_t t = 0; t < classes; ++t) {
-      if (!excluded.empty() && excluded[t] != 0) continue;
-      const float s = scores[i * classes + t];
-      if (arg == no_index || s > top) {
-        arg = static_cast<std::uint32_t>(t);
-        top = s;
-      }
-    }
-    best[i] = arg;
-    best_score[i] = top;
-  });
+  for_each_index(policy, instances,
+                 detail::write_best_class{scores, classes, excluded, best, best_score});
 }
 
 }  // namespace disc

@@ -33,10 +33,13 @@ DISC_HD inline void bilinear_tap(float u, std::uint32_t n, std::uint32_t& i0, st
   t = u - static_cast<float>(i0);
 }
 
-template <execution_policy P>
-void upsample(const P& policy, const patch_layout& l, view<const float> patch, view<float> out,
-              upsampling mode) {
-  for_each_index(policy, out.size(), [=] DISC_HD(std::size_t p) {
+/// Writes pixel p of the image-sized map from the patch map (nearest or bilinear).
+struct upsample_pixel {
+  patch_layout l;
+  view<const float> patch;
+  view<float> out;
+  upsampling mode;
+  DISC_HD void operator()(std::size_t p) const {
     if (mode == upsampling::nearest) {
       out[p] = patch[l.patch_of_pixel(p)];
       return;
@@ -51,8 +54,34 @@ void upsample(const P& policy, const patch_layout& l, view<const float> patch, v
     };
     out[p] = (1 - ty) * ((1 - tx) * at(r0, c0) + tx * at(r0, c1))
              + ty * ((1 - tx) * at(r1, c0) + tx * at(r1, c1));
-  });
+  }
+};
+
+template <execution_policy P>
+void upsample(const P& policy, const patch_layout& l, view<const float> patch, view<float> out,
+              upsampling mode) {
+  for_each_index(policy, out.size(), upsample_pixel{l, patch, out, mode});
 }
+
+/// pm[q] = cos(f_q, text) (times d[q] when d is given), with t_inv = 1 / |text|.
+template <class T>
+struct patch_similarity {
+  view<const T> f;
+  view<const float> text, d;
+  view<float> pm;
+  std::size_t c;
+  float t_inv;
+  DISC_HD void operator()(std::size_t q) const {
+    float dot = 0.0f, sq = 0.0f;
+    for (std::size_t i = 0; i < c; ++i) {
+      const float x = to_float(f[q * c + i]);
+      dot += x * text[i];
+      sq += x * x;
+    }
+    const float cosine = sq > 0.0f ? dot * t_inv / sqrtf(sq) : 0.0f;
+    pm[q] = d.empty() ? cosine : cosine * d[q];
+  }
+};
 }  // namespace detail
 
 /// Writes cos(f_ij, text) (times d_ij when `d` is given: rows * cols values, e.g. from
@@ -76,23 +105,14 @@ void similarity_map(const P& policy, const patch_grid<T>& grid, Text&& text_arg,
   const std::size_t want = mode == upsampling::none ? patches : grid.layout().pixel_count();
   detail::require_equal_sizes(out.size(), want, where, "out", "the map");
   detail::require_accessible(policy, out, where, "out");
-  const float t_sq = transform_reduce(
-      policy, c, [=] DISC_HD(std::size_t i) { return text[i] * text[i]; }, 0.0f);
+  const float t_sq = transform_reduce(policy, c, detail::square_of<float>{text}, 0.0f);
   require(t_sq > 0.0f, where, "text has zero length");
   const float t_inv = 1.0f / std::sqrt(t_sq);
   buffer<float, memory_space_t<P>> tmp(policy, mode == upsampling::none ? 0 : patches);
-  auto pm = mode == upsampling::none ? out : tmp.view();
-  auto f = grid.features;
-  for_each_index(policy, patches, [=] DISC_HD(std::size_t q) {
-    float dot = 0.0f, sq = 0.0f;
-    for (std::size_t i = 0; i < c; ++i) {
-      const float x = to_float(f[q * c + i]);
-      dot += x * text[i];
-      sq += x * x;
-    }
-    const float cosine = sq > 0.0f ? dot * t_inv / sqrtf(sq) : 0.0f;
-    pm[q] = d.empty() ? cosine : cosine * d[q];
-  });
+  for_each_index(
+      policy, patches,
+      detail::patch_similarity<T>{grid.features, text, d,
+                                  mode == upsampling::none ? out : tmp.view(), c, t_inv});
   if (mode != upsampling::none) detail::upsample(policy, grid.layout(), tmp.view(), out, mode);
 }
 

@@ -83,6 +83,16 @@ struct cosine_terms {
   }
 };
 
+/// Whether offset k breaks the geometry's CSR: decreases, or (the last) is not the voxel count.
+struct is_bad_geometry_offset {
+  view<const std::uint32_t> off;
+  std::uint32_t count, voxels;
+  DISC_HD std::size_t operator()(std::size_t k) const {
+    if (k == count) return off[k] != voxels;
+    return off[k] > off[k + 1];
+  }
+};
+
 template <execution_policy P>
 void validate_geometry(const P& policy, const segment_geometry& g, std::uint32_t count,
                        const char* where) {
@@ -98,19 +108,43 @@ void validate_geometry(const P& policy, const segment_geometry& g, std::uint32_t
   require_accessible(policy, g.normals, where, "geometry normals");
   // The quality kernel reads rays and normals at every offset: a decreasing pair or a last
   // offset other than the voxel count would read outside them.
-  const auto off = g.offsets;
   const auto voxels = static_cast<std::uint32_t>(g.rays.size() / 3);
-  const std::size_t bad = transform_reduce(
-      policy, count + std::size_t{1},
-      [=] DISC_HD(std::size_t k) -> std::size_t {
-        if (k == count) return off[k] != voxels;
-        return off[k] > off[k + 1];
-      },
-      std::size_t{0});
+  const std::size_t bad =
+      transform_reduce(policy, count + std::size_t{1},
+                       is_bad_geometry_offset{g.offsets, count, voxels}, std::size_t{0});
   require(bad == 0, where,
           "geometry offsets must be nondecreasing and end at the voxel count "
               + std::to_string(voxels));
 }
+/// The quality factors of mask k from its pooled sums (see the file comment): the last pass of
+/// view_quality.
+struct quality_of_mask {
+  view<quality_factors> q;
+  view<const dot_and_norm> cos_v;
+  view<const float> facing_v;
+  view<const std::uint32_t> pixels;
+  view<const float> mean_d;
+  view<const std::uint32_t> off;
+  view_quality_config cfg;
+  float g_norm, frame;
+  bool has_geometry;
+  DISC_HD void operator()(std::size_t k) const {
+    quality_factors r{};
+    if (pixels[k] != 0) {
+      r.size = fminf(cfg.size_lambda * static_cast<float>(pixels[k]) / frame, cfg.size_cap);
+      r.angle = cfg.angle_without_voxels;
+      if (has_geometry && off[k + 1] > off[k])
+        r.angle = facing_v[k] / static_cast<float>(off[k + 1] - off[k]);
+      const dot_and_norm c = cos_v[k];
+      const float cosine = c.sq > 0.0f ? c.dot / (sqrtf(c.sq) * g_norm) : 0.0f;
+      r.sem = fminf(fmaxf(cosine, 0.0f), 1.0f);
+      r.dist = cfg.dist_offset + cfg.dist_scale * mean_d[k];
+      r.geo = r.size * r.angle;
+      r.quality = r.geo * r.sem * r.dist;
+    }
+    q[k] = r;
+  }
+};
 }  // namespace detail
 
 /// The quality factors of every mask of `pooled` (pooled from `grid` with its distinctiveness
@@ -129,9 +163,7 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
               + std::to_string(grid.channels));
   detail::validate_geometry(policy, geometry, pooled.count, where);
   const auto g = grid.global_embedding;
-  const float g_sq = transform_reduce(
-      policy, g.size(), [=] DISC_HD(std::size_t c) { return to_float(g[c]) * to_float(g[c]); },
-      0.0f);
+  const float g_sq = transform_reduce(policy, g.size(), detail::square_of<T>{g}, 0.0f);
   require(g_sq > 0.0f, where, "global_embedding has zero length");
 
   using M = memory_space_t<P>;
@@ -146,31 +178,11 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
                             detail::facing_of_voxel{geometry.rays, geometry.normals},
                             facing.view());
   buffer<quality_factors, M> out(policy, pooled.count);
-  auto q = out.view();
-  auto cos_v = cosines.view();
-  auto facing_v = facing.view();
-  auto pixels = pooled.pixels.view();
-  auto mean_d = pooled.mean_distinctiveness.view();
-  const float g_norm = std::sqrt(g_sq);
-  const float frame = static_cast<float>(grid.layout().pixel_count());
-  const auto off = geometry.offsets;
-  const auto cfg = config;
-  for_each_index(policy, pooled.count, [=] DISC_HD(std::size_t k) {
-    quality_factors r{};
-    if (pixels[k] != 0) {
-      r.size = fminf(cfg.size_lambda * static_cast<float>(pixels[k]) / frame, cfg.size_cap);
-      r.angle = cfg.angle_without_voxels;
-      if (has_geometry && off[k + 1] > off[k])
-        r.angle = facing_v[k] / static_cast<float>(off[k + 1] - off[k]);
-      const detail::dot_and_norm c = cos_v[k];
-      const float cosine = c.sq > 0.0f ? c.dot / (sqrtf(c.sq) * g_norm) : 0.0f;
-      r.sem = fminf(fmaxf(cosine, 0.0f), 1.0f);
-      r.dist = cfg.dist_offset + cfg.dist_scale * mean_d[k];
-      r.geo = r.size * r.angle;
-      r.quality = r.geo * r.sem * r.dist;
-    }
-    q[k] = r;
-  });
+  for_each_index(policy, pooled.count,
+                 detail::quality_of_mask{
+                     out.view(), cosines.view(), facing.view(), pooled.pixels.view(),
+                     pooled.mean_distinctiveness.view(), geometry.offsets, config, std::sqrt(g_sq),
+                     static_cast<float>(grid.layout().pixel_count()), has_geometry});
   return out;
 }
 

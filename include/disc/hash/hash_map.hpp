@@ -26,6 +26,84 @@ struct hash_map_options {
   hash_map_sentinels<K, V> sentinels{};
 };
 
+namespace detail {
+/// Inserts (keys[i], values[i]) through the ref: the per-key op of hash_map::insert.
+template <class Ref, class Keys, class Values>
+struct insert_entry {
+  Keys keys;
+  Values values;
+  DISC_HD insert_status operator()(Ref r, std::size_t i) const {
+    return r.insert_uncounted(keys[i], values[i]);
+  }
+};
+
+/// Inserts (keys[i], values[i]) or folds values[i] in with op: hash_map::insert_or_apply's op.
+template <class Ref, class Keys, class Values, class Op>
+struct insert_or_apply_entry {
+  Keys keys;
+  Values values;
+  Op op;
+  DISC_HD insert_status operator()(Ref r, std::size_t i) const {
+    return r.insert_or_apply_uncounted(keys[i], values[i], op);
+  }
+};
+
+/// Inserts keys[i] in index mode and writes its dense index to indices[i] (unless indices is
+/// empty): hash_map::insert_index's op.
+template <class Ref, class V, class Keys, class Indices>
+struct insert_index_entry {
+  Keys keys;
+  Indices indices;
+  DISC_HD insert_status operator()(Ref r, std::size_t i) const {
+    V index{};
+    insert_status st = r.insert_index_uncounted(keys[i], index);
+    if (!indices.empty()) indices[i] = index;
+    return st;
+  }
+};
+
+/// values[i] = the value of keys[i], prefetching the home slot of a key a few ahead.
+template <class Ref, class Keys, class Values>
+struct find_value {
+  Ref r;
+  Keys keys;
+  Values values;
+  DISC_HD void operator()(std::size_t i) const {
+    if (i + prefetch_distance < keys.size()) r.prefetch(keys[i + prefetch_distance]);
+    values[i] = r.find_unsynchronized(keys[i]);
+  }
+};
+
+/// out[i] = 1 when keys[i] is present, else 0.
+template <class Ref, class Keys, class Out>
+struct contains_flag {
+  Ref r;
+  Keys keys;
+  Out out;
+  DISC_HD void operator()(std::size_t i) const {
+    out[i] = r.contains_unsynchronized(keys[i]) ? 1 : 0;
+  }
+};
+
+/// Erases keys[i]; whether it was present.
+template <class Ref, class Keys>
+struct erase_key {
+  Ref r;
+  Keys keys;
+  DISC_HD bool operator()(std::size_t i) const { return r.erase_uncounted(keys[i]); }
+};
+
+/// f(key, value) of slot i when the slot is live: the loop body of hash_map::for_each.
+template <class Ref, class F>
+struct call_on_live_slot {
+  Ref r;
+  F f;
+  DISC_HD void operator()(std::size_t i) const {
+    if (r.is_live(i)) f(r.slot(i).key, r.slot(i).value);
+  }
+};
+}  // namespace detail
+
 /// An open-addressing hash map from 4/8-byte keys to 4/8-byte values, in memory space `Memory`,
 /// with bulk operations that take the execution policy first. Capacities are powers of two.
 ///
@@ -122,7 +200,7 @@ class hash_map {
     detail::require_accessible(policy, values, "disc::hash_map::insert", "values");
     return bulk_insert(
         policy, keys, "disc::hash_map::insert",
-        [=] DISC_HD(ref_type r, std::size_t i) { return r.insert_uncounted(keys[i], values[i]); });
+        detail::insert_entry<ref_type, decltype(keys), decltype(values)>{keys, values});
   }
 
   /// Inserts (keys[i], values[i]) or folds values[i] into the present value with `op`.
@@ -133,10 +211,10 @@ class hash_map {
     detail::require_equal_sizes(keys.size(), values.size(), "disc::hash_map::insert_or_apply",
                                 "keys", "values");
     detail::require_accessible(policy, values, "disc::hash_map::insert_or_apply", "values");
-    return bulk_insert(policy, keys, "disc::hash_map::insert_or_apply",
-                       [=] DISC_HD(ref_type r, std::size_t i) {
-                         return r.insert_or_apply_uncounted(keys[i], values[i], op);
-                       });
+    return bulk_insert(
+        policy, keys, "disc::hash_map::insert_or_apply",
+        detail::insert_or_apply_entry<ref_type, decltype(keys), decltype(values), Op>{keys, values,
+                                                                                      op});
   }
 
   /// Index mode: indices[i] = the dense index of keys[i] (new keys take the next ones); returns how
@@ -150,13 +228,9 @@ class hash_map {
                                   "keys", "indices");
       detail::require_accessible(policy, indices, "disc::hash_map::insert_index", "indices");
     }
-    return bulk_insert(policy, keys, "disc::hash_map::insert_index",
-                       [=] DISC_HD(ref_type r, std::size_t i) {
-                         V index{};
-                         insert_status st = r.insert_index_uncounted(keys[i], index);
-                         if (!indices.empty()) indices[i] = index;
-                         return st;
-                       });
+    return bulk_insert(
+        policy, keys, "disc::hash_map::insert_index",
+        detail::insert_index_entry<ref_type, V, decltype(keys), decltype(indices)>{keys, indices});
   }
 
   /// The number of dense indices handed out so far (index mode).
@@ -174,12 +248,9 @@ class hash_map {
                                 "values");
     detail::require_accessible(policy, keys, "disc::hash_map::find", "keys");
     detail::require_accessible(policy, values, "disc::hash_map::find", "values");
-    ref_type r = ref();
-    for_each_index(policy, keys.size(), [=] DISC_HD(std::size_t i) {
-      if (i + detail::prefetch_distance < keys.size())
-        r.prefetch(keys[i + detail::prefetch_distance]);
-      values[i] = r.find_unsynchronized(keys[i]);
-    });
+    for_each_index(
+        policy, keys.size(),
+        detail::find_value<ref_type, decltype(keys), decltype(values)>{ref(), keys, values});
   }
 
   /// out[i] = 1 when keys[i] is present, else 0.
@@ -190,10 +261,9 @@ class hash_map {
     detail::require_equal_sizes(keys.size(), out.size(), "disc::hash_map::contains", "keys", "out");
     detail::require_accessible(policy, keys, "disc::hash_map::contains", "keys");
     detail::require_accessible(policy, out, "disc::hash_map::contains", "out");
-    ref_type r = ref();
-    for_each_index(policy, keys.size(), [=] DISC_HD(std::size_t i) {
-      out[i] = r.contains_unsynchronized(keys[i]) ? 1 : 0;
-    });
+    for_each_index(
+        policy, keys.size(),
+        detail::contains_flag<ref_type, decltype(keys), decltype(out)>{ref(), keys, out});
   }
 
   /// Erases the keys (absent ones are ignored); returns how many were erased.
@@ -201,9 +271,8 @@ class hash_map {
   std::size_t erase(const P& policy, Keys&& keys_arg) {
     auto keys = as_view(keys_arg);
     detail::require_accessible(policy, keys, "disc::hash_map::erase", "keys");
-    ref_type r = ref();
     std::size_t erased = detail::count_true(
-        policy, keys.size(), [=] DISC_HD(std::size_t i) { return r.erase_uncounted(keys[i]); });
+        policy, keys.size(), detail::erase_key<ref_type, decltype(keys)>{ref(), keys});
     detail::add_to_counters(policy, counters_.view(), -static_cast<std::int64_t>(erased),
                             static_cast<std::int64_t>(erased));
     return erased;
@@ -212,10 +281,7 @@ class hash_map {
   /// Calls f(key, value) for every entry, in parallel and in no particular order.
   template <policy_for<Memory> P, class F>
   void for_each(const P& policy, F f) {
-    ref_type r = ref();
-    for_each_index(policy, capacity(), [=] DISC_HD(std::size_t i) {
-      if (r.is_live(i)) f(r.slot(i).key, r.slot(i).value);
-    });
+    for_each_index(policy, capacity(), detail::call_on_live_slot<ref_type, F>{ref(), f});
   }
 
   /// All entries, compacted, in unspecified order.

@@ -52,35 +52,61 @@ std::vector<std::uint32_t> checked_offsets(const P& policy, view<T> offsets, std
   return out;
 }
 
+/// Writes seg[i] = the segment of element i: the loop body of expand_segments.
+struct write_segment_of {
+  view<const std::uint32_t> offsets;
+  view<std::uint32_t> seg;
+  DISC_HD void operator()(std::size_t i) const {
+    seg[i] = segment_of(offsets, static_cast<std::int64_t>(i));
+  }
+};
+
 /// seg[i] = the segment of element i, for every element of the (checked) offsets.
 template <class P>
 void expand_segments(const P& policy, view<const std::uint32_t> offsets, view<std::uint32_t> seg) {
-  for_each_index(policy, seg.size(), [=] DISC_HD(std::size_t i) {
-    seg[i] = segment_of(offsets, static_cast<std::int64_t>(i));
-  });
+  for_each_index(policy, seg.size(), write_segment_of{offsets, seg});
 }
+
+/// Writes offsets[r] = size_of(r) for the n ranges and 0 after them: the sizes that
+/// range_offsets scans.
+template <class SizeOf>
+struct write_range_size {
+  std::size_t n;
+  SizeOf size_of;
+  view<std::uint32_t> offsets;
+  DISC_HD void operator()(std::size_t r) const {
+    offsets[r] = r < n ? static_cast<std::uint32_t>(size_of(r)) : 0u;
+  }
+};
 
 /// Fills offsets (n + 1 entries) for n ranges of sizes size_of(r) and returns their total.
 /// Blocks for the total.
 template <class P, class SizeOf>
 std::size_t range_offsets(const P& policy, std::size_t n, SizeOf size_of,
                           view<std::uint32_t> offsets) {
-  for_each_index(policy, n + 1, [=] DISC_HD(std::size_t r) {
-    offsets[r] = r < n ? static_cast<std::uint32_t>(size_of(r)) : 0u;
-  });
+  for_each_index(policy, n + 1, write_range_size<SizeOf>{n, size_of, offsets});
   exclusive_scan(policy, offsets, offsets, 0u);
   return to_host(policy, offsets.subview(n, 1))[0];
 }
+
+/// Calls f(r, k, t) for the element t = offsets[r] + k: the loop body of
+/// for_each_range_element, which finds the range r of each t.
+template <class F>
+struct call_with_range_element {
+  view<const std::uint32_t> offsets;
+  F f;
+  DISC_HD void operator()(std::size_t t) const {
+    const std::uint32_t r = segment_of(offsets, static_cast<std::int64_t>(t));
+    f(r, static_cast<std::uint32_t>(t - offsets[r]), t);
+  }
+};
 
 /// Calls f(r, k, t) for element k of range r, t = offsets[r] + k, for every element of the
 /// ranges (one thread per element, so long ranges spread over the machine).
 template <class P, class F>
 void for_each_range_element(const P& policy, view<const std::uint32_t> offsets, std::size_t total,
                             F f) {
-  for_each_index(policy, total, [=] DISC_HD(std::size_t t) {
-    const std::uint32_t r = segment_of(offsets, static_cast<std::int64_t>(t));
-    f(r, static_cast<std::uint32_t>(t - offsets[r]), t);
-  });
+  for_each_index(policy, total, call_with_range_element<F>{offsets, f});
 }
 
 }  // namespace disc::detail

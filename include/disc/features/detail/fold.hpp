@@ -67,6 +67,12 @@ struct target_segments {
   std::size_t segments = 0;
 };
 
+/// Whether sorted position i starts a segment: the first, or a target unlike the one before.
+struct is_segment_start {
+  view<const std::uint32_t> t;
+  DISC_HD bool operator()(std::uint32_t i) const { return i == 0 || t[i] != t[i - 1]; }
+};
+
 template <execution_policy P>
 target_segments<memory_space_t<P>> segment_by_target(const P& policy,
                                                      view<const std::uint32_t> targets) {
@@ -79,19 +85,20 @@ target_segments<memory_space_t<P>> segment_by_target(const P& policy,
   sequence(policy, s.order);
   sort_by_key(policy, s.target, s.order);
   auto t = view<const std::uint32_t>(s.target.view());
-  s.segments = select_indices(policy, t.size(), s.start,
-                              [=] DISC_HD(std::uint32_t i) { return i == 0 || t[i] != t[i - 1]; });
+  s.segments = select_indices(policy, t.size(), s.start, is_segment_start{t});
   return s;
 }
 
-template <execution_policy P, fusion_rule R, feature_scalar T, class Obs>
-void fold_segments(const P& policy, R rule, bank_views<T> bank, Obs obs,
-                   const target_segments<memory_space_t<P>>& seg) {
-  const std::size_t n = seg.order.size(), segments = seg.segments, channels = bank.channels;
-  auto order = seg.order.view();
-  auto target = seg.target.view();
-  auto start = seg.start.view();
-  for_each_index(policy, segments * channels, [=] DISC_HD(std::size_t i) {
+/// Element i = s * channels + c of the fold: channel c of segment s's target, folded over the
+/// observations at `order` positions [start[s], start[s + 1]) (up to n for the last segment).
+template <fusion_rule R, feature_scalar T, class Obs>
+struct fold_segment_channel {
+  R rule;
+  bank_views<T> bank;
+  Obs obs;
+  view<const std::uint32_t> order, target, start;
+  std::size_t n, segments, channels;
+  DISC_HD void operator()(std::size_t i) const {
     const std::size_t s = i / channels, c = i % channels;
     const std::size_t end = s + 1 < segments ? start[s + 1] : n;
     const std::size_t t = target[start[s]];
@@ -104,15 +111,37 @@ void fold_segments(const P& policy, R rule, bank_views<T> bank, Obs obs,
       state = absorb(state, in);
     }
     bank.features[t * channels + c] = from_float<T>(f);
-  });
-  for_each_index(policy, segments, [=] DISC_HD(std::size_t s) {
+  }
+};
+
+/// The new scalar state of segment s's target, after its observations (the second pass).
+template <feature_scalar T, class Obs>
+struct fold_segment_state {
+  bank_views<T> bank;
+  Obs obs;
+  view<const std::uint32_t> order, target, start;
+  std::size_t n, segments;
+  DISC_HD void operator()(std::size_t s) const {
     const std::size_t end = s + 1 < segments ? start[s + 1] : n;
     const std::size_t t = target[start[s]];
     fusion_state state = bank.state(t);
     for (std::size_t e = start[s]; e < end; ++e)
       state = absorb(state, obs.state(order[e]));
     bank.set_state(t, state);
-  });
+  }
+};
+
+template <execution_policy P, fusion_rule R, feature_scalar T, class Obs>
+void fold_segments(const P& policy, R rule, bank_views<T> bank, Obs obs,
+                   const target_segments<memory_space_t<P>>& seg) {
+  const std::size_t segments = seg.segments, channels = bank.channels;
+  for_each_index(
+      policy, segments * channels,
+      fold_segment_channel<R, T, Obs>{rule, bank, obs, seg.order.view(), seg.target.view(),
+                                      seg.start.view(), seg.order.size(), segments, channels});
+  for_each_index(policy, segments,
+                 fold_segment_state<T, Obs>{bank, obs, seg.order.view(), seg.target.view(),
+                                            seg.start.view(), seg.order.size(), segments});
 }
 
 }  // namespace disc::detail

@@ -45,7 +45,7 @@ void gemm_abt(const host& policy, view<const T> a, view<const float> b, view<flo
     for (std::size_t r0 = 0; r0 < m; r0 += block) {
       const std::size_t rows = std::min(block, m - r0);
       transform(policy, a.subview(r0 * k, rows * k), view<float>(wide.data(), rows * k),
-                [] DISC_HD(T x) { return to_float(x); });
+                convert_feature<float>{});
       Eigen::Map<row_major_matrix>(out.data() + r0 * n, ei(rows), ei(n)).noalias() =
           cmap(wide.data(), ei(rows), ei(k)) * bm.transpose();
     }
@@ -101,7 +101,7 @@ void gemm_abt(const cuda& policy, view<const T> a, view<const float> b, view<flo
     // Tensor-core GEMM in half x half with float accumulation: the (small) text side is rounded
     // to half; a float copy of a large bank would cost more memory than the bank itself.
     buffer<half, device_memory> bh(policy, b.size());
-    transform(policy, b, bh, [] DISC_HD(float x) { return from_float<half>(x); });
+    transform(policy, b, bh, convert_feature<half>{});
     check_cublas(cublasGemmEx(h, CUBLAS_OP_T, CUBLAS_OP_N, ci(n), ci(m), ci(k), &one, bh.data(),
                               CUDA_R_16F, ci(k), a.data(), CUDA_R_16F, ci(k), &zero, out.data(),
                               CUDA_R_32F, ci(n), CUBLAS_COMPUTE_32F, CUBLAS_GEMM_DEFAULT),

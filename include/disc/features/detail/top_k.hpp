@@ -40,6 +40,38 @@ DISC_HD inline void insert_ranked(float s, std::uint32_t id, float* score, std::
   ids[j] = id;
 }
 
+/// Round 1 of top_k_columns: work item w = b * queries + q keeps the top k of query q over the
+/// rows of chunk b in its candidate slots (cs, ci).
+struct chunk_top_k {
+  view<const float> scores;
+  view<std::uint32_t> ci;
+  view<float> cs;
+  std::size_t rows, queries, k, chunk, chunks;
+  DISC_HD void operator()(std::size_t w) const {
+    const std::size_t q = w % queries, b = w / queries;
+    const std::size_t end = (b + 1) * chunk < rows ? (b + 1) * chunk : rows;
+    float* s = cs.data() + (q * chunks + b) * k;
+    std::uint32_t* id = ci.data() + (q * chunks + b) * k;
+    for (std::size_t r = b * chunk; r < end; ++r)
+      insert_ranked(scores[r * queries + q], static_cast<std::uint32_t>(r), s, id, k);
+  }
+};
+
+/// Round 2 of top_k_columns: query q's top k over its chunks' candidates.
+struct merge_chunk_top_k {
+  view<const std::uint32_t> ci;
+  view<const float> cs;
+  view<std::uint32_t> ids;
+  view<float> values;
+  std::size_t k, chunks;
+  DISC_HD void operator()(std::size_t q) const {
+    float* s = values.data() + q * k;
+    std::uint32_t* id = ids.data() + q * k;
+    for (std::size_t e = q * chunks * k; e < (q + 1) * chunks * k; ++e)
+      if (ci[e] != no_index) insert_ranked(cs[e], ci[e], s, id, k);
+  }
+};
+
 template <execution_policy P>
 void top_k_columns(const P& policy, view<const float> scores, std::size_t rows, std::size_t queries,
                    std::size_t k, view<std::uint32_t> ids, view<float> values) {
@@ -54,22 +86,11 @@ void top_k_columns(const P& policy, view<const float> scores, std::size_t rows, 
   buffer<float, M> cand(policy, queries * chunks * k);
   fill(policy, cand_ids, no_index);
   fill(policy, cand, -INFINITY);
-  auto ci = cand_ids.view();
-  auto cs = cand.view();
-  for_each_index(policy, queries * chunks, [=] DISC_HD(std::size_t w) {
-    const std::size_t q = w % queries, b = w / queries;
-    const std::size_t end = (b + 1) * chunk < rows ? (b + 1) * chunk : rows;
-    float* s = cs.data() + (q * chunks + b) * k;
-    std::uint32_t* id = ci.data() + (q * chunks + b) * k;
-    for (std::size_t r = b * chunk; r < end; ++r)
-      insert_ranked(scores[r * queries + q], static_cast<std::uint32_t>(r), s, id, k);
-  });
-  for_each_index(policy, queries, [=] DISC_HD(std::size_t q) {
-    float* s = values.data() + q * k;
-    std::uint32_t* id = ids.data() + q * k;
-    for (std::size_t e = q * chunks * k; e < (q + 1) * chunks * k; ++e)
-      if (ci[e] != no_index) insert_ranked(cs[e], ci[e], s, id, k);
-  });
+  for_each_index(
+      policy, queries * chunks,
+      chunk_top_k{scores, cand_ids.view(), cand.view(), rows, queries, k, chunk, chunks});
+  for_each_index(policy, queries,
+                 merge_chunk_top_k{cand_ids.view(), cand.view(), ids, values, k, chunks});
 }
 
 }  // namespace detail

@@ -13,6 +13,7 @@
 #include <disc/geometry/mask_filter.hpp>
 #include <disc/geometry/normals.hpp>
 #include <disc/geometry/segment_voxels.hpp>
+#include <disc/map/detail/common_ops.hpp>
 
 #include <cstdint>
 
@@ -42,17 +43,26 @@ struct frontend_result {
 
 namespace detail {
 
+/// keep[i] = 1 when voxel i lies in its segment's kept cluster, the segment not dropped.
+struct is_in_kept_cluster {
+  view<const std::uint32_t> offsets;
+  view<const std::int32_t> labels;
+  view<const std::int32_t> kept;
+  view<const std::uint8_t> dropped;
+  view<std::uint8_t> keep;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t s = segment_of(offsets, static_cast<std::int64_t>(i));
+    keep[i] = dropped[s] == 0 && kept[s] >= 0 && labels[i] == kept[s] ? 1 : 0;
+  }
+};
+
 /// keep[i] = 1 when voxel i lies in its segment's kept cluster (segments are CSR `offsets`).
 template <class P, class M>
 void largest_cluster_flags(const P& policy, const dbscan_result<M>& r,
                            view<const std::uint32_t> offsets, view<std::uint8_t> keep) {
-  auto labels = r.labels.view();
-  auto kept = r.kept_cluster.view();
-  auto dropped = r.dropped.view();
-  for_each_index(policy, keep.size(), [=] DISC_HD(std::size_t i) {
-    const std::uint32_t s = segment_of(offsets, static_cast<std::int64_t>(i));
-    keep[i] = dropped[s] == 0 && kept[s] >= 0 && labels[i] == kept[s] ? 1 : 0;
-  });
+  for_each_index(
+      policy, keep.size(),
+      is_in_kept_cluster{offsets, r.labels.view(), r.kept_cluster.view(), r.dropped.view(), keep});
 }
 
 /// The voxels of `v` whose keep flag is 1, with offsets recomputed; returns how many went.
@@ -61,8 +71,7 @@ std::size_t compact_segment_voxels(const P& policy, segment_voxels<M>& v,
                                    view<const std::uint8_t> keep) {
   const std::size_t n = v.size();
   buffer<std::uint32_t, M> ids(policy, n);
-  const std::size_t m =
-      select_indices(policy, n, ids, [=] DISC_HD(std::uint32_t i) { return keep[i] != 0; });
+  const std::size_t m = select_indices(policy, n, ids, is_nonzero<std::uint8_t>{keep});
   ids.resize(policy, m);
   buffer<std::uint32_t, M> seg(policy, n), kept_seg(policy, m);
   expand_segments(policy, v.offsets.view(), seg.view());
@@ -84,18 +93,28 @@ std::size_t compact_segment_voxels(const P& policy, segment_voxels<M>& v,
   return n - m;
 }
 
+/// normals[i] = the depth-image normal at point i's pixel (pixels: v * width + u), world frame.
+struct point_normal_of {
+  pinhole_camera cam;
+  depth_view depth;
+  rigid_transform pose;
+  view<const std::uint32_t> pixels;
+  std::size_t width;
+  view<vec3f> normals;
+  DISC_HD void operator()(std::size_t i) const {
+    normals[i] = pixel_normal(cam, depth, pose, static_cast<int>(pixels[i] % width),
+                              static_cast<int>(pixels[i] / width));
+  }
+};
+
 /// The depth-image normal at every point's pixel, in the world frame.
 template <class P, class M>
 buffer<vec3f, M> point_normals(const P& policy, const pinhole_camera& cam, const depth_view& depth,
                                const rigid_transform& pose, const segment_points<M>& pts) {
   buffer<vec3f, M> out(policy, pts.size());
-  auto nv = out.view();
-  auto pix = pts.pixel.view();
-  const std::size_t w = static_cast<std::size_t>(cam.width);
-  for_each_index(policy, pts.size(), [=] DISC_HD(std::size_t i) {
-    nv[i] =
-        pixel_normal(cam, depth, pose, static_cast<int>(pix[i] % w), static_cast<int>(pix[i] / w));
-  });
+  for_each_index(policy, pts.size(),
+                 point_normal_of{cam, depth, pose, pts.pixel.view(),
+                                 static_cast<std::size_t>(cam.width), out.view()});
   return out;
 }
 

@@ -44,6 +44,42 @@ struct is_alive {
   view<const instance_record> records;
   DISC_HD bool operator()(std::uint32_t i) const { return records[i].alive != 0; }
 };
+
+/// Whether id i exists (is below the map's size `size`): the filter of instance_map::save_state.
+struct is_existing_id {
+  std::size_t size;
+  DISC_HD bool operator()(std::uint32_t i) const { return i < size; }
+};
+
+/// The heap slots record i keeps through instance_map::compact: its voxels while alive, else 0.
+struct live_voxel_count {
+  view<instance_record> records;
+  DISC_HD std::uint32_t operator()(std::size_t i) const {
+    return records[i].alive ? records[i].voxel_count : 0u;
+  }
+};
+
+/// Copies voxel k of alive record i and its hit count to slot t of the compacted heap.
+struct copy_live_voxel {
+  view<instance_record> records;
+  view<voxel_key> heap;
+  view<std::uint16_t> hits;
+  view<voxel_key> fresh_heap;
+  view<std::uint16_t> fresh_hits;
+  DISC_HD void operator()(std::uint32_t i, std::uint32_t k, std::size_t t) const {
+    fresh_heap[t] = heap[records[i].voxel_begin + k];
+    fresh_hits[t] = hits[records[i].voxel_begin + k];
+  }
+};
+
+/// Points alive record i at its range starts[i] of the compacted heap.
+struct move_live_range {
+  view<instance_record> records;
+  view<std::uint32_t> starts;
+  DISC_HD void operator()(std::size_t i) const {
+    if (records[i].alive) records[i].voxel_begin = starts[i];
+  }
+};
 }  // namespace detail
 
 /// The instances of a map in memory space M; ids are dense and never reused. Move-only.
@@ -196,7 +232,6 @@ class instance_map {
   /// (map unchanged either way).
   template <policy_for<M> P>
   saved_state save_state(const P& policy, view<const std::uint32_t> ids) const {
-    const std::size_t n_all = size_;
     saved_state s{buffer<std::uint32_t, M>(policy, ids.size()),
                   {},
                   {},
@@ -206,8 +241,7 @@ class instance_map {
                   alive_,
                   heap_used_,
                   live_voxels_};
-    s.ids.resize(policy,
-                 copy_if(policy, ids, s.ids, [=] DISC_HD(std::uint32_t i) { return i < n_all; }));
+    s.ids.resize(policy, copy_if(policy, ids, s.ids, detail::is_existing_id{size_}));
     s.records = buffer<instance_record, M>(policy, s.ids.size());
     gather(policy, s.ids.view(), records(), s.records);
     s.dino = dino_.save_rows(policy, s.ids.view());
@@ -231,10 +265,8 @@ class instance_map {
   void compact(const P& policy) {
     buffer<std::uint32_t, M> starts(policy, size_ + 1);
     auto rec = records_.view();
-    const std::size_t live = detail::range_offsets(
-        policy, size_,
-        [=] DISC_HD(std::size_t i) { return rec[i].alive ? rec[i].voxel_count : 0u; },
-        starts.view());
+    const std::size_t live =
+        detail::range_offsets(policy, size_, detail::live_voxel_count{rec}, starts.view());
     const std::size_t spare = heap_.size() - heap_used_;
     buffer<voxel_key, M> fresh(policy, live + spare);
     buffer<std::uint16_t, M> fresh_hits(policy, live + spare);  // both before the first write
@@ -243,15 +275,9 @@ class instance_map {
     auto hv = heap_.view();
     auto hh = hits_.view();
     auto st = starts.view();
-    detail::for_each_range_element(policy, st, live,
-                                   [=] DISC_HD(std::uint32_t i, std::uint32_t k, std::size_t t) {
-                                     fv[t] = hv[rec[i].voxel_begin + k];
-                                     fh[t] = hh[rec[i].voxel_begin + k];
-                                   });
+    detail::for_each_range_element(policy, st, live, detail::copy_live_voxel{rec, hv, hh, fv, fh});
     fill(policy, fh.subview(live, spare), std::uint16_t{1});
-    for_each_index(policy, size_, [=] DISC_HD(std::size_t i) {
-      if (rec[i].alive) rec[i].voxel_begin = st[i];
-    });
+    for_each_index(policy, size_, detail::move_live_range{rec, st});
     heap_ = std::move(fresh);
     hits_ = std::move(fresh_hits);
     heap_used_ = live;

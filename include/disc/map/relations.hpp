@@ -11,12 +11,22 @@
 #include <disc/core.hpp>
 #include <disc/map/adjacency.hpp>
 #include <disc/map/detail/box_index.hpp>
+#include <disc/map/detail/common_ops.hpp>
 #include <disc/map/detail/region.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
 
 namespace disc {
+
+namespace detail {
+/// Marks instance ids[i] (marks[id] = 1): relation_layer::mark.
+struct set_mark {
+  view<std::uint32_t> marks;
+  view<const std::uint32_t> ids;
+  DISC_HD void operator()(std::size_t i) const { marks[ids[i]] = 1u; }
+};
+}  // namespace detail
 
 template <memory_space M>
 class relation_layer {
@@ -51,8 +61,7 @@ class relation_layer {
   void mark(const P& policy, view<const std::uint32_t> ids, std::size_t instances) {
     if (ids.empty()) return;
     reserve(policy, instances);
-    auto mv = marks_.view();
-    for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t i) { mv[ids[i]] = 1u; });
+    for_each_index(policy, ids.size(), detail::set_mark{marks_.view(), ids});
     marked_ += ids.size();
   }
   /// Marks the whole map: the next refresh recounts every edge (after a load or reset).
@@ -77,11 +86,66 @@ buffer<std::uint32_t, M> take_marks(const P& policy, buffer<std::uint32_t, M>& m
                                     std::size_t instances) {
   auto mv = marks.view();
   buffer<std::uint32_t, M> ids(policy, instances);
-  ids.resize(policy, select_indices(policy, instances, ids,
-                                    [=] DISC_HD(std::uint32_t i) { return mv[i] != 0; }));
+  ids.resize(policy, select_indices(policy, instances, ids, is_nonzero<std::uint32_t>{mv}));
   fill(policy, marks, 0u);
   return ids;
 }
+
+/// Whether edge e (first[e], second[e]) has both ends alive and neither in `changed`.
+struct is_unchanged_edge {
+  view<const instance_record> rec;
+  view<const std::uint32_t> first;
+  view<const std::uint32_t> second;
+  view<const std::uint32_t> changed;
+  DISC_HD bool operator()(std::uint32_t e) const {
+    return rec[first[e]].alive && rec[second[e]].alive
+           && sorted_find(changed, first[e]) == changed.size()
+           && sorted_find(changed, second[e]) == changed.size();
+  }
+};
+
+/// Spliced edge i, kept edge keep[i] of the old ones for i < k, else fresh edge i - k: its code
+/// (first << 32 | second) and where its counts are (bit 63 set: in the fresh edges).
+struct spliced_edge_code {
+  std::size_t k;
+  view<const std::uint32_t> old_first;
+  view<const std::uint32_t> old_second;
+  view<std::uint32_t> keep;
+  view<const std::uint32_t> fresh_first;
+  view<const std::uint32_t> fresh_second;
+  view<std::uint64_t> codes;
+  view<std::uint64_t> rows;
+  DISC_HD void operator()(std::size_t i) const {
+    const bool kept = i < k;
+    const std::uint32_t f = kept ? old_first[keep[i]] : fresh_first[i - k],
+                        s = kept ? old_second[keep[i]] : fresh_second[i - k];
+    codes[i] = std::uint64_t{f} << 32 | s;
+    rows[i] = kept ? keep[i] : (std::uint64_t{1} << 63) | (i - k);  // where its counts are
+  }
+};
+
+/// Edge i of the splice from sorted codes[i] and rows[i] (spliced_edge_code): its ends and the
+/// counts of the old or fresh edge it came from.
+struct write_spliced_edge {
+  view<std::uint64_t> codes;
+  view<std::uint64_t> rows;
+  view<std::uint32_t> first;
+  view<std::uint32_t> second;
+  view<std::uint32_t> shared;
+  view<std::uint32_t> contacts;
+  view<const std::uint32_t> old_shared;
+  view<const std::uint32_t> old_contacts;
+  view<const std::uint32_t> fresh_shared;
+  view<const std::uint32_t> fresh_contacts;
+  DISC_HD void operator()(std::size_t i) const {
+    first[i] = static_cast<std::uint32_t>(codes[i] >> 32);
+    second[i] = static_cast<std::uint32_t>(codes[i] & 0xffffffffu);
+    const bool from_fresh = (rows[i] >> 63) != 0;
+    const auto at = static_cast<std::size_t>(rows[i] & ~(std::uint64_t{1} << 63));
+    shared[i] = from_fresh ? fresh_shared[at] : old_shared[at];
+    contacts[i] = from_fresh ? fresh_contacts[at] : old_contacts[at];
+  }
+};
 
 /// The edges of `old` with neither end in `changed` and both alive, followed by `fresh` (whose
 /// edges all have an end in `changed`), sorted by (first, second).
@@ -93,45 +157,36 @@ instance_adjacency<M> splice_edges(const P& policy, const instance_adjacency<M>&
   auto of = old.first.view();
   auto os = old.second.view();
   buffer<std::uint32_t, M> keep(policy, old.size);
-  const std::size_t k = select_indices(policy, old.size, keep, [=] DISC_HD(std::uint32_t e) {
-    return rec[of[e]].alive && rec[os[e]].alive && sorted_find(changed, of[e]) == changed.size()
-           && sorted_find(changed, os[e]) == changed.size();
-  });
+  const std::size_t k =
+      select_indices(policy, old.size, keep, is_unchanged_edge{rec, of, os, changed});
   const std::size_t n = k + fresh.size;
   buffer<std::uint64_t, M> codes(policy, n), rows(policy, n);
   auto cv = codes.view();
   auto rv = rows.view();
-  auto kv = keep.view();
-  auto ff = fresh.first.view();
-  auto fs = fresh.second.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    const bool kept = i < k;
-    const std::uint32_t f = kept ? of[kv[i]] : ff[i - k], s = kept ? os[kv[i]] : fs[i - k];
-    cv[i] = std::uint64_t{f} << 32 | s;
-    rv[i] = kept ? kv[i] : (std::uint64_t{1} << 63) | (i - k);  // where its counts are
-  });
+  for_each_index(
+      policy, n,
+      spliced_edge_code{k, of, os, keep.view(), fresh.first.view(), fresh.second.view(), cv, rv});
   sort_by_key(policy, codes, rows);
   instance_adjacency<M> out{
       buffer<std::uint32_t, M>(policy, n), buffer<std::uint32_t, M>(policy, n),
       buffer<std::uint32_t, M>(policy, n), buffer<std::uint32_t, M>(policy, n), n};
-  auto f = out.first.view();
-  auto s = out.second.view();
-  auto sh = out.shared.view();
-  auto co = out.contacts.view();
-  auto osh = old.shared.view();
-  auto oco = old.contacts.view();
-  auto fsh = fresh.shared.view();
-  auto fco = fresh.contacts.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    f[i] = static_cast<std::uint32_t>(cv[i] >> 32);
-    s[i] = static_cast<std::uint32_t>(cv[i] & 0xffffffffu);
-    const bool from_fresh = (rv[i] >> 63) != 0;
-    const auto at = static_cast<std::size_t>(rv[i] & ~(std::uint64_t{1} << 63));
-    sh[i] = from_fresh ? fsh[at] : osh[at];
-    co[i] = from_fresh ? fco[at] : oco[at];
-  });
+  for_each_index(policy, n,
+                 write_spliced_edge{cv, rv, out.first.view(), out.second.view(), out.shared.view(),
+                                    out.contacts.view(), old.shared.view(), old.contacts.view(),
+                                    fresh.shared.view(), fresh.contacts.view()});
   return out;
 }
+
+/// reach[i] = the box of instance ids[i] grown by one voxel (`size`), the reach of a contact.
+struct contact_reach {
+  view<const instance_record> rec;
+  view<std::uint32_t> ids;
+  float size;
+  view<aabb<float>> reach;
+  DISC_HD void operator()(std::size_t i) const {
+    reach[i] = inflate(rec[ids[i]].box, size);  // still a union of whole voxel cubes
+  }
+};
 
 /// The edges of the alive `changed` instances, against every instance near them.
 template <class P, class M>
@@ -139,23 +194,15 @@ instance_adjacency<M> edges_of(const P& policy, const instance_map<M>& map,
                                const box_index<M>& index, view<const std::uint32_t> changed) {
   auto rec = map.records();
   buffer<std::uint32_t, M> alive(policy, changed.size());
-  alive.resize(policy, copy_if(policy, changed, alive,
-                               [=] DISC_HD(std::uint32_t id) { return rec[id].alive != 0; }));
+  alive.resize(policy, copy_if(policy, changed, alive, is_alive{rec}));
   const float s = map.voxel_size();
   buffer<aabb<float>, M> reach(policy, alive.size());
   auto av = alive.view();
-  auto bv = reach.view();
-  for_each_index(policy, alive.size(), [=] DISC_HD(std::size_t i) {
-    bv[i] = inflate(rec[av[i]].box, s);  // still a union of whole voxel cubes
-  });
+  for_each_index(policy, alive.size(), contact_reach{rec, av, s, reach.view()});
   const auto pairs = index.candidate_pairs(policy, rec, reach.view(), 0.0f);
   const region_pairs rp{pairs.view(), reach.view(), rec, map.heap(), s};
-  const std::size_t own = transform_reduce(
-      policy, alive.size(),
-      [=] DISC_HD(std::size_t i) -> std::size_t {
-        return rec[av[i]].voxel_count * std::size_t{28};
-      },
-      std::size_t{0}, plus{});
+  const std::size_t own =
+      transform_reduce(policy, alive.size(), dilated_entry_count{rec, av}, std::size_t{0}, plus{});
   buffer<std::uint64_t, M> keys;
   buffer<std::uint32_t, M> tags;
   region_voxels(policy, rp, own, 0, keys, tags);

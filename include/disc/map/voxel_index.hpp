@@ -6,6 +6,7 @@
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
 #include <disc/hash/hash_map.hpp>
+#include <disc/map/detail/common_ops.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -13,6 +14,34 @@
 namespace disc {
 
 namespace detail {
+
+/// The voxel count of instance ids[i].
+struct voxel_count_of_id {
+  view<const instance_record> records;
+  view<const std::uint32_t> ids;
+  DISC_HD std::uint32_t operator()(std::size_t i) const { return records[ids[i]].voxel_count; }
+};
+
+/// Entry t of the index: voxel k of instance ids[i] as (key bits, owner).
+struct voxel_owner_entry {
+  view<const instance_record> records;
+  view<const voxel_key> heap;
+  view<const std::uint32_t> ids;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> owners;
+  DISC_HD void operator()(std::uint32_t i, std::uint32_t k, std::size_t t) const {
+    keys[t] = heap[records[ids[i]].voxel_begin + k].bits;
+    owners[t] = ids[i];
+  }
+};
+
+/// voxels[r] = the key of run r of the sorted entry keys (its first entry starts[r]).
+struct run_voxel {
+  view<voxel_key> voxels;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> starts;
+  DISC_HD void operator()(std::size_t r) const { voxels[r] = voxel_key{keys[starts[r]]}; }
+};
 
 /// The sorted unique voxels of the map's alive instances and their owners (CSR by voxel).
 template <class P, class M>
@@ -23,29 +52,24 @@ void build_voxel_index(const P& policy, const instance_map<M>& map, buffer<voxel
   auto heap = map.heap();
   auto iv = ids.view();
   buffer<std::uint32_t, M> offsets(policy, ids.size() + 1);
-  const std::size_t total = detail::range_offsets(
-      policy, ids.size(), [=] DISC_HD(std::size_t i) { return rec[iv[i]].voxel_count; },
-      offsets.view());
+  const std::size_t total =
+      detail::range_offsets(policy, ids.size(), voxel_count_of_id{rec, iv}, offsets.view());
   buffer<std::uint64_t, M> keys(policy, total);
   owners = buffer<std::uint32_t, M>(policy, total);
   auto kv = keys.view();
   auto ov = owners.view();
   detail::for_each_range_element(policy, offsets.view(), total,
-                                 [=] DISC_HD(std::uint32_t i, std::uint32_t k, std::size_t t) {
-                                   kv[t] = heap[rec[iv[i]].voxel_begin + k].bits;
-                                   ov[t] = iv[i];
-                                 });
+                                 voxel_owner_entry{rec, heap, iv, kv, ov});
   sort_by_key(policy, keys, owners);  // stable: owners ascending within a voxel
   buffer<std::uint32_t, M> heads(policy, total + 1);
-  const std::size_t u = select_indices(
-      policy, total, heads, [=] DISC_HD(std::uint32_t j) { return j == 0 || kv[j] != kv[j - 1]; });
+  const std::size_t u = select_indices(policy, total, heads, is_run_head{kv});
   heads.resize(policy, u + 1);
   fill(policy, heads.view().subview(u, 1), static_cast<std::uint32_t>(total));
   start = std::move(heads);
   voxels = buffer<voxel_key, M>(policy, u);
   auto vv = voxels.view();
   auto sv = start.view();
-  for_each_index(policy, u, [=] DISC_HD(std::size_t r) { vv[r] = voxel_key{kv[sv[r]]}; });
+  for_each_index(policy, u, run_voxel{vv, kv, sv});
 }
 
 }  // namespace detail

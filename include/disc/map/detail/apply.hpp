@@ -16,20 +16,20 @@
 
 namespace disc::detail {
 
-/// Survivors' observation sums and first and last frames from their members' old records
-/// (a segment counts as one observation in `frame`).
-template <class P, class M>
-void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
-                   view<const std::uint32_t> survivors, std::uint32_t frame,
-                   view<std::uint32_t> obs, view<std::uint32_t> first, view<std::uint32_t> last) {
-  fill(policy, obs, 0u);
-  fill(policy, first, ~0u);
-  fill(policy, last, 0u);
-  auto cn = plan.nodes.view();
-  auto sv = plan.survivor.view();
-  for_each_index(policy, plan.nodes.size(), [=] DISC_HD(std::size_t j) {
-    const std::uint32_t p = lower_index(survivors, sv[j]);
-    const std::uint32_t n = cn[j];
+/// Adds changed node nodes[j] to its survivor's (at rank p in `survivors`) observation sum and
+/// first and last frames: an instance's from its old record, a segment's as one in `frame`.
+struct add_member_totals {
+  node_voxels nv;
+  view<const std::uint32_t> survivors;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  std::uint32_t frame;
+  view<std::uint32_t> obs;
+  view<std::uint32_t> first;
+  view<std::uint32_t> last;
+  DISC_HD void operator()(std::size_t j) const {
+    const std::uint32_t p = lower_index(survivors, survivor[j]);
+    const std::uint32_t n = nodes[j];
     if (nv.is_instance(n)) {
       const instance_record& r = nv.records[nv.active[n]];
       atomic_fetch_add(obs[p], r.observations);
@@ -40,8 +40,93 @@ void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& 
       atomic_fetch_min(first[p], frame);
       atomic_fetch_max(last[p], frame);
     }
-  });
+  }
+};
+
+/// Survivors' observation sums and first and last frames from their members' old records
+/// (a segment counts as one observation in `frame`).
+template <class P, class M>
+void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
+                   view<const std::uint32_t> survivors, std::uint32_t frame,
+                   view<std::uint32_t> obs, view<std::uint32_t> first, view<std::uint32_t> last) {
+  fill(policy, obs, 0u);
+  fill(policy, first, ~0u);
+  fill(policy, last, 0u);
+  for_each_index(policy, plan.nodes.size(),
+                 add_member_totals{nv, survivors, plan.nodes.view(), plan.survivor.view(), frame,
+                                   obs, first, last});
 }
+
+/// The old voxels of changed node nodes[j]: an instance's, none for a segment.
+struct old_member_voxels {
+  node_voxels nv;
+  view<const std::uint32_t> nodes;
+  DISC_HD std::size_t operator()(std::size_t j) const {
+    return nv.is_instance(nodes[j]) ? nv.size(nodes[j]) : 0u;
+  }
+};
+
+/// 1 when changed node nodes[j] is an instance merged into another survivor, else 0.
+struct merged_member_count {
+  node_voxels nv;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  DISC_HD std::size_t operator()(std::size_t j) const {
+    return nv.is_instance(nodes[j]) && nv.active[nodes[j]] != survivor[j] ? 1u : 0u;
+  }
+};
+
+/// Writes component voxel i and its hits to heap slot fresh + i.
+struct write_component_voxel {
+  view<voxel_key> heap;
+  view<std::uint16_t> hits;
+  view<const std::uint64_t> keys;
+  view<const std::uint16_t> key_hits;
+  std::size_t fresh;
+  DISC_HD void operator()(std::size_t i) const {
+    heap[fresh + i] = voxel_key{keys[i]};
+    hits[fresh + i] = key_hits[i];
+  }
+};
+
+/// Rebuilds the record of survivor p (id survivors[p]) from its component: its voxels (from heap
+/// slot fresh + start[p]), box, observations and frames; alive, its own parent.
+struct rebuild_survivor_record {
+  view<instance_record> rec;
+  view<const std::uint32_t> survivors;
+  view<const aabb<float>> boxes;
+  view<const std::uint32_t> start;
+  view<std::uint32_t> obs;
+  view<std::uint32_t> first;
+  view<std::uint32_t> last;
+  std::size_t fresh;
+  DISC_HD void operator()(std::size_t p) const {
+    instance_record& x = rec[survivors[p]];
+    x.voxel_begin = static_cast<std::uint32_t>(fresh + start[p]);
+    x.voxel_count = start[p + 1] - start[p];
+    x.box = boxes[p];
+    x.observations = obs[p];
+    x.first_frame = first[p];
+    x.last_frame = last[p];
+    x.parent = survivors[p];
+    x.alive = 1;
+  }
+};
+
+/// Marks changed node nodes[j], when an instance merged into another, dead with that survivor
+/// as its parent.
+struct retire_merged_instance {
+  view<const std::uint32_t> active;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  view<instance_record> rec;
+  DISC_HD void operator()(std::size_t j) const {
+    if (nodes[j] >= active.size() || active[nodes[j]] == survivor[j]) return;
+    instance_record& x = rec[active[nodes[j]]];
+    x.alive = 0;
+    x.parent = survivor[j];
+  }
+};
 
 /// Writes the component voxels into the heap and rebuilds the survivors' records; merged
 /// instances point to their survivor. Returns the number of instances merged away.
@@ -56,54 +141,21 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
   const std::size_t old_voxels = transform_reduce(
-      policy, plan.nodes.size(),
-      [=] DISC_HD(std::size_t j) -> std::size_t {
-        return nv.is_instance(cn[j]) ? nv.size(cn[j]) : 0u;
-      },
-      std::size_t{0}, plus{});
+      policy, plan.nodes.size(), old_member_voxels{nv, cn}, std::size_t{0}, plus{});
   const std::size_t merged = transform_reduce(
-      policy, plan.nodes.size(),
-      [=] DISC_HD(std::size_t j) -> std::size_t {
-        return nv.is_instance(cn[j]) && nv.active[cn[j]] != sv[j] ? 1u : 0u;
-      },
-      std::size_t{0}, plus{});
+      policy, plan.nodes.size(), merged_member_count{nv, cn, sv}, std::size_t{0}, plus{});
   map.reserve_more(policy, plan.new_instances, u);  // may compact or move (a no-op when the
   // caller reserved first, as disc::mapper does): nv is stale after it
   // Past heap_used only: a failed transaction resets heap_used and these become garbage.
-  auto heap = map.heap_storage();
-  auto hits = map.hits_storage();
-  auto ck = cv.keys.view();
-  auto ch = cv.hits.view();
   const std::size_t fresh = map.heap_used();
-  for_each_index(policy, u, [=] DISC_HD(std::size_t i) {
-    heap[fresh + i] = voxel_key{ck[i]};
-    hits[fresh + i] = ch[i];
-  });
+  for_each_index(policy, u,
+                 write_component_voxel{map.heap_storage(), map.hits_storage(), cv.keys.view(),
+                                       cv.hits.view(), fresh});
   auto rec = map.records_storage();
-  auto surv = cv.survivors.view();
-  auto boxes = cv.boxes.view();
-  auto st = cv.start.view();
-  auto ob = obs.view();
-  auto fi = first.view();
-  auto la = last.view();
-  for_each_index(policy, r, [=] DISC_HD(std::size_t p) {
-    instance_record& x = rec[surv[p]];
-    x.voxel_begin = static_cast<std::uint32_t>(fresh + st[p]);
-    x.voxel_count = st[p + 1] - st[p];
-    x.box = boxes[p];
-    x.observations = ob[p];
-    x.first_frame = fi[p];
-    x.last_frame = la[p];
-    x.parent = surv[p];
-    x.alive = 1;
-  });
-  const auto active = nv.active;
-  for_each_index(policy, plan.nodes.size(), [=] DISC_HD(std::size_t j) {
-    if (cn[j] >= active.size() || active[cn[j]] == sv[j]) return;
-    instance_record& x = rec[active[cn[j]]];
-    x.alive = 0;
-    x.parent = sv[j];
-  });
+  for_each_index(policy, r,
+                 rebuild_survivor_record{rec, cv.survivors.view(), cv.boxes.view(), cv.start.view(),
+                                         obs.view(), first.view(), last.view(), fresh});
+  for_each_index(policy, plan.nodes.size(), retire_merged_instance{nv.active, cn, sv, rec});
   map.commit(map.size() + plan.new_instances, fresh + u,
              map.alive_count() + plan.new_instances - merged, map.voxel_count() - old_voxels + u);
   return merged;
@@ -127,29 +179,42 @@ struct bank_updates {
   buffer<std::uint32_t, M> fused, fused_into, merged, merged_into;
 };
 
+/// Whether changed node nodes[j] is an instance (below a) merged into another survivor.
+struct is_merged_node {
+  std::uint32_t a;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  view<const std::uint32_t> active;
+  DISC_HD bool operator()(std::uint32_t j) const {
+    return nodes[j] < a && active[nodes[j]] != survivor[j];
+  }
+};
+
 /// The positions j in plan.nodes of instances merged into another, written to `pick`; returns
 /// how many.
 template <class P, class M>
 std::size_t merged_nodes(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
                          buffer<std::uint32_t, M>& pick) {
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
-  auto cn = plan.nodes.view();
-  auto sv = plan.survivor.view();
-  const auto active = nv.active;
-  return select_indices(policy, plan.nodes.size(), pick, [=] DISC_HD(std::uint32_t j) {
-    return cn[j] < a && active[cn[j]] != sv[j];
-  });
+  return select_indices(policy, plan.nodes.size(), pick,
+                        is_merged_node{a, plan.nodes.view(), plan.survivor.view(), nv.active});
 }
+
+/// ids[i] = the instance id of changed node nodes[at[i]].
+struct instance_id_at {
+  view<std::uint32_t> ids;
+  view<const std::uint32_t> active;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> at;
+  DISC_HD void operator()(std::size_t i) const { ids[i] = active[nodes[at[i]]]; }
+};
 
 /// The instance ids at positions `at` of plan.nodes.
 template <class P, class M>
 buffer<std::uint32_t, M> merged_ids(const P& policy, const node_voxels& nv,
                                     const frame_plan<M>& plan, view<const std::uint32_t> at) {
   buffer<std::uint32_t, M> ids(policy, at.size());
-  auto iv = ids.view();
-  auto cn = plan.nodes.view();
-  const auto active = nv.active;
-  for_each_index(policy, at.size(), [=] DISC_HD(std::size_t i) { iv[i] = active[cn[at[i]]]; });
+  for_each_index(policy, at.size(), instance_id_at{ids.view(), nv.active, plan.nodes.view(), at});
   return ids;
 }
 
@@ -170,6 +235,20 @@ buffer<std::uint32_t, M> touched_ids(const P& policy, const node_voxels& nv,
   return ids;
 }
 
+/// Whether changed node nodes[j] is a segment (not below a) that does not found a new instance
+/// (is not among the sorted new_roots).
+struct is_fused_segment {
+  view<const std::uint32_t> nodes;
+  std::uint32_t a;
+  view<const std::uint32_t> new_roots;
+  DISC_HD bool operator()(std::uint32_t j) const {
+    const std::uint32_t n = nodes[j];
+    return n >= a
+           && !(lower_index(new_roots, n) < new_roots.size()
+                && new_roots[lower_index(new_roots, n)] == n);
+  }
+};
+
 template <class P, class M>
 bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
                                   const frame_plan<M>& plan) {
@@ -180,10 +259,7 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
   // Segments that joined an existing instance or a new one they do not found.
   const std::size_t nf =
-      select_indices(policy, plan.nodes.size(), pick, [=] DISC_HD(std::uint32_t j) {
-        const std::uint32_t n = cn[j];
-        return n >= a && !(lower_index(nr, n) < nr.size() && nr[lower_index(nr, n)] == n);
-      });
+      select_indices(policy, plan.nodes.size(), pick, is_fused_segment{cn, a, nr});
   u.fused = buffer<std::uint32_t, M>(policy, nf);
   u.fused_into = buffer<std::uint32_t, M>(policy, nf);
   gather(policy, pick.view().first(nf), plan.nodes, u.fused);
@@ -195,6 +271,28 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   return u;
 }
 
+/// Element i of the rows (c per node) of segment nodes `nodes`, from `rows`, which start at the
+/// first segment node a.
+struct segment_row_element {
+  view<float> out;
+  view<const float> rows;
+  view<const std::uint32_t> nodes;
+  std::uint32_t a;
+  std::size_t c;
+  DISC_HD void operator()(std::size_t i) const {
+    out[i] = rows[std::size_t{nodes[i / c] - a} * c + i % c];
+  }
+};
+
+/// out[i] = the weight of segment node nodes[i] in `quality`, which starts at segment node a.
+struct segment_weight {
+  view<float> out;
+  view<const float> quality;
+  view<const std::uint32_t> nodes;
+  std::uint32_t a;
+  DISC_HD void operator()(std::size_t i) const { out[i] = quality[nodes[i] - a]; }
+};
+
 /// Applies the plan to one bank: per segment node its row of `rows` (c per node) and weight of
 /// `quality`, both indexed from the first segment node `a`.
 template <class P, class M, class Rule>
@@ -203,17 +301,12 @@ void update_bank(const P& policy, feature_bank<M>& bank, Rule rule, const bank_u
   const std::size_t c = bank.channels();
   auto rows_of = [&](view<const std::uint32_t> nodes) {
     buffer<float, M> out(policy, nodes.size() * c);
-    auto ov = out.view();
-    for_each_index(policy, nodes.size() * c, [=] DISC_HD(std::size_t i) {
-      ov[i] = rows[std::size_t{nodes[i / c] - a} * c + i % c];
-    });
+    for_each_index(policy, nodes.size() * c, segment_row_element{out.view(), rows, nodes, a, c});
     return out;
   };
   auto quality_of = [&](view<const std::uint32_t> nodes) {
     buffer<float, M> out(policy, nodes.size());
-    auto ov = out.view();
-    for_each_index(policy, nodes.size(),
-                   [=] DISC_HD(std::size_t i) { ov[i] = quality[nodes[i] - a]; });
+    for_each_index(policy, nodes.size(), segment_weight{out.view(), quality, nodes, a});
     return out;
   };
   if (!u.new_roots.empty()) bank.append(policy, rows_of(u.new_roots), quality_of(u.new_roots));

@@ -75,6 +75,27 @@ DISC_HD inline float united_cosine(const node_voxels& nv, const node_descriptors
   return c >= (assoc ? rule.assoc_dino : rule.merge_dino) ? c : NAN;
 }
 
+/// Overlap pair i: passed[i] = whether it passes its gate, and for a (segment, instance) pair
+/// that passes, the atomic maximum of best[segment - a] with the instance's key (best_instances).
+struct best_instance_of_segment {
+  node_voxels nv;
+  node_descriptors nd;
+  association_rule rule;
+  view<const std::uint64_t> pairs;
+  view<const std::uint32_t> shared;
+  view<std::uint8_t> passed;
+  view<std::uint64_t> best;
+  std::uint32_t a;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
+    const float c = united_cosine(nv, nd, rule, x, y, shared[i]);
+    passed[i] = c == c ? 1 : 0;  // not NaN
+    if (!passed[i] || nv.is_instance(x) == nv.is_instance(y)) return;
+    const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
+    atomic_fetch_max(best[seg - a], (std::uint64_t{float_order_key(c)} << 32) | ~inst);
+  }
+};
+
 /// Per segment (node - active count): the best instance among those it passes the association
 /// gate with, as (cosine key << 32) | ~node, so that a maximum picks the highest cosine and, among
 /// equal ones, the smallest node; 0 where none passed. `passed[i]`: whether pair i passes its gate.
@@ -87,20 +108,36 @@ buffer<std::uint64_t, M> best_instances(const P& policy, const node_voxels& nv,
   buffer<std::uint64_t, M> best(policy, nv.nodes() - a);
   fill(policy, best, std::uint64_t{0});
   passed = buffer<std::uint8_t, M>(policy, ov.size);
-  auto bv = best.view();
-  auto ok = passed.view();
-  auto pairs = ov.pairs.view();
-  auto shared = ov.shared.view();
-  for_each_index(policy, ov.size, [=] DISC_HD(std::size_t i) {
-    const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
-    const float c = united_cosine(nv, nd, rule, x, y, shared[i]);
-    ok[i] = c == c ? 1 : 0;  // not NaN
-    if (!ok[i] || nv.is_instance(x) == nv.is_instance(y)) return;
-    const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
-    atomic_fetch_max(bv[seg - a], (std::uint64_t{float_order_key(c)} << 32) | ~inst);
-  });
+  for_each_index(policy, ov.size,
+                 best_instance_of_segment{nv, nd, rule, ov.pairs.view(), ov.shared.view(),
+                                          passed.view(), best.view(), a});
   return best;
 }
+
+/// Unites the nodes of passed overlap pair i, unless it pairs a segment with an instance other
+/// than its best one whose descriptor fails the merge gate against the best; counts unions.
+struct unite_passed_pair {
+  node_voxels nv;
+  node_descriptors nd;
+  association_rule rule;
+  view<const std::uint64_t> pairs;
+  view<std::uint8_t> passed;
+  view<const std::uint64_t> best;
+  view<std::uint32_t> parent;
+  view<std::uint32_t> unions;
+  std::uint32_t a;
+  DISC_HD void operator()(std::size_t i) const {
+    if (!passed[i]) return;
+    const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
+    if (nv.is_instance(x) != nv.is_instance(y)) {  // a segment and one of its instances
+      const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
+      const auto b = static_cast<std::uint32_t>(~best[seg - a]);
+      if (inst != b && cosine(nd.row(inst), nd.row(b), nd.channels) < rule.merge_dino) return;
+    }
+    uf_unite(parent, x, y);
+    atomic_fetch_add(unions[0], 1u);
+  }
+};
 
 /// The frame's components: root[n] per node (the smallest node of its component).
 template <class P, class M = memory_space_t<P>>
@@ -116,21 +153,9 @@ buffer<std::uint32_t, M> unite_nodes(const P& policy, const node_voxels& nv,
   buffer<std::uint32_t, M> passed(policy, 1);
   fill(policy, passed, 0u);
   auto pv = parent.view();
-  auto pairs = ov.pairs.view();
-  auto okv = ok.view();
-  auto bv = best.view();
-  auto cnt = passed.view();
-  for_each_index(policy, ov.size, [=] DISC_HD(std::size_t i) {
-    if (!okv[i]) return;
-    const std::uint32_t x = pair_first(pairs[i]), y = pair_second(pairs[i]);
-    if (nv.is_instance(x) != nv.is_instance(y)) {  // a segment and one of its instances
-      const std::uint32_t inst = nv.is_instance(x) ? x : y, seg = inst == x ? y : x;
-      const auto b = static_cast<std::uint32_t>(~bv[seg - a]);
-      if (inst != b && cosine(nd.row(inst), nd.row(b), nd.channels) < rule.merge_dino) return;
-    }
-    uf_unite(pv, x, y);
-    atomic_fetch_add(cnt[0], 1u);
-  });
+  for_each_index(policy, ov.size,
+                 unite_passed_pair{nv, nd, rule, ov.pairs.view(), ok.view(), best.view(), pv,
+                                   passed.view(), a});
   uf_flatten(policy, pv);
   unions = to_host(policy, passed)[0];
   return parent;
@@ -146,6 +171,53 @@ struct frame_plan {
   std::size_t new_instances = 0;
 };
 
+/// Counts node i in the size of its component (comp_size[root[i]]).
+struct count_component_node {
+  view<std::uint32_t> comp_size;
+  view<const std::uint32_t> root;
+  DISC_HD void operator()(std::size_t i) const { atomic_fetch_add(comp_size[root[i]], 1u); }
+};
+
+/// Whether node i changes: a segment (i >= a), or an instance in a component of several nodes.
+struct is_changed_node {
+  std::uint32_t a;
+  view<std::uint32_t> comp_size;
+  view<const std::uint32_t> root;
+  DISC_HD bool operator()(std::uint32_t i) const { return i >= a || comp_size[root[i]] >= 2; }
+};
+
+/// Whether node i is a segment that is its component's root (founds a new instance).
+struct is_new_root {
+  std::uint32_t a;
+  view<const std::uint32_t> root;
+  DISC_HD bool operator()(std::uint32_t i) const { return i >= a && root[i] == i; }
+};
+
+/// new_id[new_roots[p]] = first_new + p.
+struct assign_new_id {
+  view<std::uint32_t> new_id;
+  view<std::uint32_t> new_roots;
+  std::uint32_t first_new;
+  DISC_HD void operator()(std::size_t p) const {
+    new_id[new_roots[p]] = first_new + static_cast<std::uint32_t>(p);
+  }
+};
+
+/// survivor[j] = the id of changed node nodes[j]'s component: its root instance's id, or the new
+/// id of its root segment.
+struct survivor_of_node {
+  view<std::uint32_t> survivor;
+  view<std::uint32_t> nodes;
+  view<const std::uint32_t> root;
+  std::uint32_t a;
+  view<const std::uint32_t> active;
+  view<std::uint32_t> new_id;
+  DISC_HD void operator()(std::size_t j) const {
+    const std::uint32_t r = root[nodes[j]];
+    survivor[j] = r < a ? active[r] : new_id[r];
+  }
+};
+
 /// The survivors of the changed nodes; new instances get ids first_new, first_new + 1, ... in
 /// the order of their smallest segment node.
 template <class P, class M = memory_space_t<P>>
@@ -156,30 +228,20 @@ frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, view<const std:
   buffer<std::uint32_t, M> comp_size(policy, n);
   fill(policy, comp_size, 0u);
   auto cs = comp_size.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) { atomic_fetch_add(cs[root[i]], 1u); });
+  for_each_index(policy, n, count_component_node{cs, root});
   frame_plan<M> plan;
   plan.nodes = buffer<std::uint32_t, M>(policy, n);
-  const std::size_t changed = select_indices(
-      policy, n, plan.nodes, [=] DISC_HD(std::uint32_t i) { return i >= a || cs[root[i]] >= 2; });
+  const std::size_t changed = select_indices(policy, n, plan.nodes, is_changed_node{a, cs, root});
   plan.nodes.resize(policy, changed);
   plan.new_roots = buffer<std::uint32_t, M>(policy, n);
-  plan.new_instances = select_indices(
-      policy, n, plan.new_roots, [=] DISC_HD(std::uint32_t i) { return i >= a && root[i] == i; });
+  plan.new_instances = select_indices(policy, n, plan.new_roots, is_new_root{a, root});
   plan.new_roots.resize(policy, plan.new_instances);
   buffer<std::uint32_t, M> new_id(policy, n);
   auto ni = new_id.view();
-  auto nr = plan.new_roots.view();
-  for_each_index(policy, plan.new_instances, [=] DISC_HD(std::size_t p) {
-    ni[nr[p]] = first_new + static_cast<std::uint32_t>(p);
-  });
+  for_each_index(policy, plan.new_instances, assign_new_id{ni, plan.new_roots.view(), first_new});
   plan.survivor = buffer<std::uint32_t, M>(policy, changed);
-  auto sv = plan.survivor.view();
-  auto cn = plan.nodes.view();
-  const auto active = nv.active;
-  for_each_index(policy, changed, [=] DISC_HD(std::size_t j) {
-    const std::uint32_t r = root[cn[j]];
-    sv[j] = r < a ? active[r] : ni[r];
-  });
+  for_each_index(policy, changed,
+                 survivor_of_node{plan.survivor.view(), plan.nodes.view(), root, a, nv.active, ni});
   return plan;
 }
 

@@ -27,6 +27,12 @@ DISC_HD inline bool indexable(const instance_record& r) {
   return r.alive != 0 && is_valid(r.box);
 }
 
+/// Whether instance id's record is indexable.
+struct is_indexable {
+  view<const instance_record> rec;
+  DISC_HD bool operator()(std::uint32_t id) const { return indexable(rec[id]); }
+};
+
 /// The kernel-side view of a box_index: the trees and their leaf ids, then the pending list.
 struct box_levels_ref {
   lbvh_ref<float> tree[max_box_levels] = {};
@@ -74,21 +80,67 @@ buffer<std::uint32_t, M> indexable_union(const P& policy, view<const instance_re
   sort(policy, all);
   all.resize(policy, unique(policy, all));
   buffer<std::uint32_t, M> out(policy, all.size());
-  const std::size_t n =
-      copy_if(policy, all, out, [=] DISC_HD(std::uint32_t id) { return indexable(rec[id]); });
+  const std::size_t n = copy_if(policy, all, out, is_indexable{rec});
   out.resize(policy, n);
   return out;
 }
+
+/// boxes[i] = the current box of instance ids[i].
+struct box_of_id {
+  view<aabb<float>> boxes;
+  view<const instance_record> rec;
+  view<const std::uint32_t> ids;
+  DISC_HD void operator()(std::size_t i) const { boxes[i] = rec[ids[i]].box; }
+};
 
 /// The current boxes of `ids`.
 template <class P, class M = memory_space_t<P>>
 buffer<aabb<float>, M> boxes_of(const P& policy, view<const instance_record> rec,
                                 view<const std::uint32_t> ids) {
   buffer<aabb<float>, M> boxes(policy, ids.size());
-  auto bv = boxes.view();
-  for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t i) { bv[i] = rec[ids[i]].box; });
+  for_each_index(policy, ids.size(), box_of_id{boxes.view(), rec, ids});
   return boxes;
 }
+
+/// counts[t] = the hits of work item t (box_levels_ref::items), 0 for the entry past the last.
+struct count_candidates {
+  box_levels_ref r;
+  view<std::uint32_t> counts;
+  DISC_HD void operator()(std::size_t t) const {
+    std::uint32_t count = 0;
+    if (t < r.items()) r.visit(t, [&](std::uint32_t) { ++count; });
+    counts[t] = count;
+  }
+};
+
+/// Writes the hits of work item t as id << 32 | query from hits[offsets[t]] on.
+struct emit_candidates {
+  box_levels_ref r;
+  view<std::uint32_t> offsets;
+  view<std::uint64_t> hits;
+  DISC_HD void operator()(std::size_t t) const {
+    std::uint32_t at = offsets[t];
+    const std::uint64_t q = t / (r.levels + 1);
+    r.visit(t, [&](std::uint32_t id) { hits[at++] = std::uint64_t{id} << 32 | q; });
+  }
+};
+
+/// Whether ascending (instance, query) pair i is the first of its instance.
+struct is_first_of_instance {
+  view<const std::uint64_t> pairs;
+  DISC_HD bool operator()(std::uint32_t i) const {
+    return i == 0 || pairs[i] >> 32 != pairs[i - 1] >> 32;
+  }
+};
+
+/// ids[i], a position in `pairs`, becomes the instance of that pair.
+struct instance_of_pair {
+  view<const std::uint64_t> pairs;
+  view<std::uint32_t> ids;
+  DISC_HD void operator()(std::size_t i) const {
+    ids[i] = static_cast<std::uint32_t>(pairs[ids[i]] >> 32);
+  }
+};
 
 template <memory_space M>
 class box_index {
@@ -108,20 +160,11 @@ class box_index {
     const std::size_t items = r.items();
     buffer<std::uint32_t, M> offsets(policy, items + 1);
     auto ov = offsets.view();
-    for_each_index(policy, items + 1, [=] DISC_HD(std::size_t t) {
-      std::uint32_t count = 0;
-      if (t < r.items()) r.visit(t, [&](std::uint32_t) { ++count; });
-      ov[t] = count;
-    });
+    for_each_index(policy, items + 1, count_candidates{r, ov});
     exclusive_scan(policy, offsets, offsets, std::uint32_t{0});
     const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
     buffer<std::uint64_t, M> hits(policy, total);
-    auto hv = hits.view();
-    for_each_index(policy, items, [=] DISC_HD(std::size_t t) {
-      std::uint32_t at = ov[t];
-      const std::uint64_t q = t / (r.levels + 1);
-      r.visit(t, [&](std::uint32_t id) { hv[at++] = std::uint64_t{id} << 32 | q; });
-    });
+    for_each_index(policy, items, emit_candidates{r, ov, hits.view()});
     sort(policy, hits);
     hits.resize(policy, unique(policy, hits));
     return hits;
@@ -138,14 +181,9 @@ class box_index {
   template <policy_for<M> P>
   static buffer<std::uint32_t, M> instances_of(const P& policy, view<const std::uint64_t> pairs) {
     buffer<std::uint32_t, M> ids(policy, pairs.size());
-    const std::size_t n = select_indices(policy, pairs.size(), ids, [=] DISC_HD(std::uint32_t i) {
-      return i == 0 || pairs[i] >> 32 != pairs[i - 1] >> 32;
-    });
+    const std::size_t n = select_indices(policy, pairs.size(), ids, is_first_of_instance{pairs});
     ids.resize(policy, n);
-    auto iv = ids.view();
-    for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-      iv[i] = static_cast<std::uint32_t>(pairs[iv[i]] >> 32);
-    });
+    for_each_index(policy, n, instance_of_pair{pairs, ids.view()});
     return ids;
   }
 
@@ -171,8 +209,7 @@ class box_index {
   template <policy_for<M> P>
   void rebuild(const P& policy, view<const instance_record> rec) {
     buffer<std::uint32_t, M> all(policy, rec.size());
-    all.resize(policy, select_indices(policy, rec.size(), all,
-                                      [=] DISC_HD(std::uint32_t i) { return indexable(rec[i]); }));
+    all.resize(policy, select_indices(policy, rec.size(), all, is_indexable{rec}));
     std::vector<level> levels;
     levels.reserve(max_box_levels);
     if (all.size() > base) {

@@ -56,6 +56,32 @@ struct survivor_voxels {
   buffer<std::uint16_t, M> hits;
 };
 
+/// The voxels changed node nodes[j] brings to its survivor: none when it is the survivor's base.
+struct brought_voxel_count {
+  node_voxels nv;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  DISC_HD std::uint32_t operator()(std::size_t j) const {
+    const bool base = nv.is_instance(nodes[j]) && nv.active[nodes[j]] == survivor[j];
+    return base ? 0u : nv.size(nodes[j]);
+  }
+};
+
+/// Pair t: voxel i of changed node nodes[j], with its survivor and hits.
+struct member_voxel {
+  node_voxels nv;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> surv;
+  view<std::uint16_t> hits;
+  DISC_HD void operator()(std::uint32_t j, std::uint32_t i, std::size_t t) const {
+    keys[t] = nv.at(nodes[j], i).bits;
+    surv[t] = survivor[j];
+    hits[t] = nv.hits_at(nodes[j], i);
+  }
+};
+
 /// Every voxel of the changed nodes that are not their survivor's base, with its survivor and
 /// hits, in node order (repeats included).
 template <class P, class M = memory_space_t<P>>
@@ -64,27 +90,25 @@ survivor_voxels<M> member_voxels(const P& policy, const node_voxels& nv,
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
   buffer<std::uint32_t, M> offsets(policy, plan.nodes.size() + 1);
-  const std::size_t total = range_offsets(
-      policy, plan.nodes.size(),
-      [=] DISC_HD(std::size_t j) -> std::uint32_t {
-        const bool base = nv.is_instance(cn[j]) && nv.active[cn[j]] == sv[j];
-        return base ? 0u : nv.size(cn[j]);
-      },
-      offsets.view());
+  const std::size_t total =
+      range_offsets(policy, plan.nodes.size(), brought_voxel_count{nv, cn, sv}, offsets.view());
   survivor_voxels<M> out{buffer<std::uint64_t, M>(policy, total),
                          buffer<std::uint32_t, M>(policy, total),
                          buffer<std::uint16_t, M>(policy, total)};
-  auto kv = out.keys.view();
-  auto uv = out.surv.view();
-  auto hv = out.hits.view();
-  for_each_range_element(policy, offsets.view(), total,
-                         [=] DISC_HD(std::uint32_t j, std::uint32_t i, std::size_t t) {
-                           kv[t] = nv.at(cn[j], i).bits;
-                           uv[t] = sv[j];
-                           hv[t] = nv.hits_at(cn[j], i);
-                         });
+  for_each_range_element(
+      policy, offsets.view(), total,
+      member_voxel{nv, cn, sv, out.keys.view(), out.surv.view(), out.hits.view()});
   return out;
 }
+
+/// Whether pairs a and b (positions in surv and keys) are the same (survivor, voxel).
+struct same_survivor_voxel {
+  view<const std::uint32_t> surv;
+  view<const std::uint64_t> keys;
+  DISC_HD bool operator()(std::uint32_t a, std::uint32_t b) const {
+    return surv[a] == surv[b] && keys[a] == keys[b];
+  }
+};
 
 /// The unique (survivor, voxel) pairs of `v`, grouped by survivor and ascending, hits summed. The
 /// two stable radix sorts (the minor key first) order a permutation, so the hits ride along
@@ -103,11 +127,8 @@ survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v) {
   gather(policy, order, v.hits, hits);
   survivor_voxels<M> out{buffer<std::uint64_t, M>(policy, 0), buffer<std::uint32_t, M>(policy, 0),
                          buffer<std::uint16_t, M>(policy, n)};
-  auto kv = v.keys.view();
-  auto uv = v.surv.view();
-  const std::size_t u = reduce_by_key(
-      policy, order, hits, first, out.hits, saturating_hits{},
-      [=] DISC_HD(std::uint32_t a, std::uint32_t b) { return uv[a] == uv[b] && kv[a] == kv[b]; });
+  const std::size_t u = reduce_by_key(policy, order, hits, first, out.hits, saturating_hits{},
+                                      same_survivor_voxel{v.surv.view(), v.keys.view()});
   out.keys = buffer<std::uint64_t, M>(policy, u);
   out.surv = buffer<std::uint32_t, M>(policy, u);
   gather(policy, first.view().first(u), v.keys, out.keys);
@@ -128,6 +149,52 @@ struct brought_voxels {
   buffer<std::uint32_t, M> added_start;  ///< per survivor + 1: its first entry in added
 };
 
+/// A brought pair j (survivor surv[j], voxel keys[j]) against its survivor's base: the base voxels
+/// below it (rank), and whether it is new to the base (a new id has no base).
+struct base_rank_of {
+  view<const instance_record> rec;
+  view<const voxel_key> heap;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> surv;
+  view<std::uint32_t> rank;
+  std::uint32_t first_new;
+  DISC_HD void operator()(std::size_t j) const {
+    if (surv[j] >= first_new) {
+      rank[j] = 0;
+      return;
+    }
+    const instance_record& x = rec[surv[j]];
+    rank[j] = lower_index(heap.subview(x.voxel_begin, x.voxel_count), voxel_key{keys[j]});
+  }
+};
+
+/// Whether brought pair j (ranked by base_rank_of) is new to its survivor's base.
+struct is_added_pair {
+  view<const instance_record> rec;
+  view<const voxel_key> heap;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> surv;
+  view<std::uint32_t> rank;
+  std::uint32_t first_new;
+  DISC_HD bool operator()(std::uint32_t j) const {
+    if (surv[j] >= first_new) return true;
+    const instance_record& x = rec[surv[j]];
+    return rank[j] == x.voxel_count || heap[x.voxel_begin + rank[j]].bits != keys[j];
+  }
+};
+
+/// starts[p] = the first added pair of survivor p (r survivors; starts[r] = the added pairs).
+struct added_start_of {
+  view<std::uint32_t> starts;
+  view<const std::uint32_t> added_surv;
+  view<const std::uint32_t> survivors;
+  std::size_t r;
+  DISC_HD void operator()(std::size_t p) const {
+    starts[p] = p < r ? lower_index(added_surv, survivors[p])
+                      : static_cast<std::uint32_t>(added_surv.size());
+  }
+};
+
 /// `first_new`: the first id a new instance gets (ids below it have a base record); `survivors`:
 /// the plan's, unique and ascending.
 template <class P, class M = memory_space_t<P>>
@@ -142,31 +209,18 @@ brought_voxels<M> bring_voxels(const P& policy, const node_voxels& nv, const fra
   auto kv = b.pairs.keys.view();
   auto uv = b.pairs.surv.view();
   auto rank = b.base_rank.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t j) {
-    if (uv[j] >= first_new) {
-      rank[j] = 0;
-      return;
-    }
-    const instance_record& x = rec[uv[j]];
-    rank[j] = lower_index(heap.subview(x.voxel_begin, x.voxel_count), voxel_key{kv[j]});
-  });
+  for_each_index(policy, n, base_rank_of{rec, heap, kv, uv, rank, first_new});
   b.added = buffer<std::uint32_t, M>(policy, n);
-  const std::size_t a = select_indices(policy, n, b.added, [=] DISC_HD(std::uint32_t j) {
-    if (uv[j] >= first_new) return true;
-    const instance_record& x = rec[uv[j]];
-    return rank[j] == x.voxel_count || heap[x.voxel_begin + rank[j]].bits != kv[j];
-  });
+  const std::size_t a =
+      select_indices(policy, n, b.added, is_added_pair{rec, heap, kv, uv, rank, first_new});
   b.added.resize(policy, a);
   b.added_keys = buffer<std::uint64_t, M>(policy, a);
   b.added_surv = buffer<std::uint32_t, M>(policy, a);
   gather(policy, b.added, b.pairs.keys, b.added_keys);
   gather(policy, b.added, b.pairs.surv, b.added_surv);
   b.added_start = buffer<std::uint32_t, M>(policy, r + 1);
-  auto as = b.added_start.view();
-  const view<const std::uint32_t> asv = b.added_surv.view();
-  for_each_index(policy, r + 1, [=] DISC_HD(std::size_t p) {
-    as[p] = p < r ? lower_index(asv, survivors[p]) : static_cast<std::uint32_t>(asv.size());
-  });
+  for_each_index(policy, r + 1,
+                 added_start_of{b.added_start.view(), b.added_surv.view(), survivors, r});
   return b;
 }
 
@@ -200,31 +254,93 @@ buffer<std::uint32_t, M> survivors_of(const P& policy, const frame_plan<M>& plan
   return s;
 }
 
+/// cubes[i] = the cube of added voxel i.
+struct added_voxel_cube {
+  view<aabb<float>> cubes;
+  view<const std::uint64_t> keys;
+  float voxel_size;
+  DISC_HD void operator()(std::size_t i) const {
+    cubes[i] = voxel_cube(voxel_key{keys[i]}, voxel_size);
+  }
+};
+
+/// boxes[p] = survivor p's base box (empty for a new id) merged with the union of its added
+/// voxels' cubes (grown[at] for groups[at] == survivors[p], if any).
+struct component_box {
+  view<aabb<float>> boxes;
+  component_parts cp;
+  view<const std::uint32_t> groups;
+  view<aabb<float>> grown;
+  DISC_HD void operator()(std::size_t p) const {
+    aabb<float> box = cp.base_size(p) > 0 ? cp.rec[cp.survivors[p]].box : aabb<float>::empty();
+    const std::uint32_t at = lower_index(groups, cp.survivors[p]);
+    if (at < groups.size() && groups[at] == cp.survivors[p]) box = merge(box, grown[at]);
+    boxes[p] = box;
+  }
+};
+
 /// Per survivor: its base box (none for a new id) grown by the cubes of its added voxels.
 template <class P, class M = memory_space_t<P>>
 buffer<aabb<float>, M> component_boxes(const P& policy, const component_parts& cp,
                                        const brought_voxels<M>& b, float voxel_size) {
   const std::size_t n = b.added_keys.size(), r = cp.survivors.size();
   buffer<aabb<float>, M> cubes(policy, n);
-  auto cb = cubes.view();
-  auto av = b.added_keys.view();
-  for_each_index(policy, n,
-                 [=] DISC_HD(std::size_t i) { cb[i] = voxel_cube(voxel_key{av[i]}, voxel_size); });
+  for_each_index(policy, n, added_voxel_cube{cubes.view(), b.added_keys.view(), voxel_size});
   buffer<std::uint32_t, M> groups(policy, n);
   buffer<aabb<float>, M> grown(policy, n);
   const std::size_t g = reduce_by_key(policy, b.added_surv, cubes, groups, grown, box_union{});
   buffer<aabb<float>, M> boxes(policy, r);
-  auto bv = boxes.view();
-  const view<const std::uint32_t> gv = groups.view().first(g);
-  auto wv = grown.view();
-  for_each_index(policy, r, [=] DISC_HD(std::size_t p) {
-    aabb<float> box = cp.base_size(p) > 0 ? cp.rec[cp.survivors[p]].box : aabb<float>::empty();
-    const std::uint32_t at = lower_index(gv, cp.survivors[p]);
-    if (at < gv.size() && gv[at] == cp.survivors[p]) box = merge(box, wv[at]);
-    bv[p] = box;
-  });
+  for_each_index(policy, r, component_box{boxes.view(), cp, groups.view().first(g), grown.view()});
   return boxes;
 }
+
+/// The base voxels of survivor p.
+struct base_voxel_count {
+  component_parts cp;
+  DISC_HD std::uint32_t operator()(std::size_t p) const { return cp.base_size(p); }
+};
+
+/// Writes base voxel i of survivor p and its hits after the i before it and p's added voxels
+/// below it (place_voxels).
+struct place_base_voxel {
+  component_parts cp;
+  view<const std::uint16_t> hits;
+  view<std::uint32_t> start;
+  view<std::uint64_t> keys;
+  view<std::uint16_t> out_hits;
+  DISC_HD void operator()(std::uint32_t p, std::uint32_t i, std::size_t) const {
+    const std::uint32_t k = cp.base_begin(p) + i;
+    const auto added = cp.added_keys.subview(cp.added_start[p], cp.added_count(p));
+    const std::size_t at = start[p] + i + lower_index(added, cp.heap[k].bits);
+    keys[at] = cp.heap[k].bits;
+    out_hits[at] = hits[k];
+  }
+};
+
+/// Brought pair j after the base voxels below it (its rank) and its survivor's added pairs before
+/// it: an added pair writes its key and hits, a repeat adds its hits onto the base voxel there.
+struct place_brought_pair {
+  component_parts cp;
+  view<const std::uint64_t> pair_keys;
+  view<const std::uint32_t> pair_surv;
+  view<const std::uint16_t> pair_hits;
+  view<const std::uint32_t> rank;
+  view<const std::uint32_t> added;
+  view<std::uint32_t> start;
+  view<std::uint64_t> keys;
+  view<std::uint16_t> out_hits;
+  DISC_HD void operator()(std::size_t j) const {
+    const std::uint32_t p = lower_index(cp.survivors, pair_surv[j]);
+    const std::uint32_t q = lower_index(added, static_cast<std::uint32_t>(j));
+    const std::size_t at = start[p] + rank[j] + (q - cp.added_start[p]);
+    if (q < added.size() && added[q] == j) {
+      keys[at] = pair_keys[j];
+      out_hits[at] = pair_hits[j];
+    } else {
+      out_hits[at] = saturating_hits{}(out_hits[at], pair_hits[j]);
+    }
+  }
+};
 
 /// Writes the component voxels and their hits. Base voxel i of survivor p lands after the i
 /// before it and p's added voxels below it; a brought pair after the base voxels below it (its
@@ -238,35 +354,22 @@ void place_voxels(const P& policy, const node_voxels& nv, const component_parts&
   auto oh = out.hits.view();
   auto st = out.start.view();
   buffer<std::uint32_t, M> base_offsets(policy, r + 1);
-  const std::size_t bases = range_offsets(
-      policy, r, [=] DISC_HD(std::size_t p) { return cp.base_size(p); }, base_offsets.view());
-  const auto hits = nv.hits;
+  const std::size_t bases = range_offsets(policy, r, base_voxel_count{cp}, base_offsets.view());
   for_each_range_element(policy, base_offsets.view(), bases,
-                         [=] DISC_HD(std::uint32_t p, std::uint32_t i, std::size_t) {
-                           const std::uint32_t k = cp.base_begin(p) + i;
-                           const auto added =
-                               cp.added_keys.subview(cp.added_start[p], cp.added_count(p));
-                           const std::size_t at = st[p] + i + lower_index(added, cp.heap[k].bits);
-                           ov[at] = cp.heap[k].bits;
-                           oh[at] = hits[k];
-                         });
-  auto kv = b.pairs.keys.view();
-  auto uv = b.pairs.surv.view();
-  auto hv = b.pairs.hits.view();
-  auto rank = b.base_rank.view();
-  const view<const std::uint32_t> added = b.added.view();
-  for_each_index(policy, kv.size(), [=] DISC_HD(std::size_t j) {
-    const std::uint32_t p = lower_index(cp.survivors, uv[j]);
-    const std::uint32_t q = lower_index(added, static_cast<std::uint32_t>(j));
-    const std::size_t at = st[p] + rank[j] + (q - cp.added_start[p]);
-    if (q < added.size() && added[q] == j) {
-      ov[at] = kv[j];
-      oh[at] = hv[j];
-    } else {
-      oh[at] = saturating_hits{}(oh[at], hv[j]);
-    }
-  });
+                         place_base_voxel{cp, nv.hits, st, ov, oh});
+  for_each_index(
+      policy, b.pairs.keys.size(),
+      place_brought_pair{cp, b.pairs.keys.view(), b.pairs.surv.view(), b.pairs.hits.view(),
+                         b.base_rank.view(), b.added.view(), st, ov, oh});
 }
+
+/// The voxels of survivor p's component: its base's and its added ones.
+struct component_voxel_count {
+  component_parts cp;
+  DISC_HD std::uint32_t operator()(std::size_t p) const {
+    return cp.base_size(p) + cp.added_count(p);
+  }
+};
 
 template <class P, class M = memory_space_t<P>>
 component_voxels<M> gather_component_voxels(const P& policy, const node_voxels& nv,
@@ -283,9 +386,7 @@ component_voxels<M> gather_component_voxels(const P& policy, const node_voxels& 
                            nv.heap,
                            first_new};
   out.start = buffer<std::uint32_t, M>(policy, r + 1);
-  const std::size_t u = range_offsets(
-      policy, r, [=] DISC_HD(std::size_t p) { return cp.base_size(p) + cp.added_count(p); },
-      out.start.view());
+  const std::size_t u = range_offsets(policy, r, component_voxel_count{cp}, out.start.view());
   out.keys = buffer<std::uint64_t, M>(policy, u);
   out.hits = buffer<std::uint16_t, M>(policy, u);
   place_voxels(policy, nv, cp, b, out);

@@ -27,6 +27,50 @@ struct segment_nodes {
   std::size_t count = 0;
 };
 
+/// Whether front-end segment i has at least min_voxels voxels (at least one).
+struct has_min_voxels {
+  view<const std::uint32_t> offsets;
+  std::uint32_t min_voxels;
+  DISC_HD bool operator()(std::uint32_t i) const {
+    return offsets[i + 1] - offsets[i] >= (min_voxels > 0 ? min_voxels : 1u);
+  }
+};
+
+/// Segment node j from front-end segment ids[j]: its first voxel, voxel count and mask.
+struct segment_node_of {
+  view<const std::uint32_t> offsets;
+  view<std::uint32_t> ids;
+  view<const std::uint32_t> kept;
+  view<std::uint32_t> begin;
+  view<std::uint32_t> count;
+  view<std::uint32_t> mask;
+  DISC_HD void operator()(std::size_t j) const {
+    begin[j] = offsets[ids[j]];
+    count[j] = offsets[ids[j] + 1] - offsets[ids[j]];
+    mask[j] = kept[ids[j]];
+  }
+};
+
+/// The voxels of segment node j.
+struct segment_node_voxels {
+  view<std::uint32_t> count;
+  DISC_HD std::uint32_t operator()(std::size_t j) const { return count[j]; }
+};
+
+/// Entry t, voxel k of segment node j: its owner j and cube.
+struct segment_voxel_cube {
+  view<const voxel_key> keys;
+  view<std::uint32_t> begin;
+  float size;
+  view<std::uint32_t> owner;
+  view<aabb<float>> cubes;
+  DISC_HD void operator()(std::uint32_t j, std::uint32_t k, std::size_t t) const {
+    const vec3f lo = keys[begin[j] + k].corner(size);
+    owner[t] = j;
+    cubes[t] = {lo, lo + vec3f{size, size, size}};
+  }
+};
+
 template <class P, class M>
 segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
                                  std::uint32_t min_voxels) {
@@ -34,39 +78,24 @@ segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
   auto off = fe.voxels.offsets.view();
   segment_nodes<M> out;
   buffer<std::uint32_t, M> ids(policy, s);
-  out.count = select_indices(policy, s, ids, [=] DISC_HD(std::uint32_t i) {
-    return off[i + 1] - off[i] >= (min_voxels > 0 ? min_voxels : 1u);
-  });
+  out.count = select_indices(policy, s, ids, has_min_voxels{off, min_voxels});
   const std::size_t n = out.count;
   out.begin = buffer<std::uint32_t, M>(policy, n);
   out.voxel_count = buffer<std::uint32_t, M>(policy, n);
   out.mask = buffer<std::uint32_t, M>(policy, n);
   out.boxes = buffer<aabb<float>, M>(policy, n);
-  auto iv = ids.view();
   auto bv = out.begin.view();
   auto cv = out.voxel_count.view();
-  auto mv = out.mask.view();
-  auto kept = fe.filtered.kept.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t j) {
-    bv[j] = off[iv[j]];
-    cv[j] = off[iv[j] + 1] - off[iv[j]];
-    mv[j] = kept[iv[j]];
-  });
+  for_each_index(
+      policy, n,
+      segment_node_of{off, ids.view(), fe.filtered.kept.view(), bv, cv, out.mask.view()});
   buffer<std::uint32_t, M> offsets(policy, n + 1);
-  const std::size_t total = range_offsets(
-      policy, n, [=] DISC_HD(std::size_t j) { return cv[j]; }, offsets.view());
+  const std::size_t total = range_offsets(policy, n, segment_node_voxels{cv}, offsets.view());
   buffer<std::uint32_t, M> owner(policy, total), unique_owner(policy, total);
   buffer<aabb<float>, M> cubes(policy, total);
-  auto ow = owner.view();
-  auto cu = cubes.view();
-  auto keys = fe.voxels.keys.view();
-  const float size = fe.voxels.voxel_size;
   for_each_range_element(policy, offsets.view(), total,
-                         [=] DISC_HD(std::uint32_t j, std::uint32_t k, std::size_t t) {
-                           const vec3f lo = keys[bv[j] + k].corner(size);
-                           ow[t] = j;
-                           cu[t] = {lo, lo + vec3f{size, size, size}};
-                         });
+                         segment_voxel_cube{fe.voxels.keys.view(), bv, fe.voxels.voxel_size,
+                                            owner.view(), cubes.view()});
   buffer<aabb<float>, M> boxes(policy, total);
   reduce_by_key(policy, owner, cubes, unique_owner, boxes, box_union{});
   boxes.resize(policy, n);
@@ -84,18 +113,37 @@ struct frame_feature_rows {
   }
 };
 
+/// Element i of the rows (c per node) of the nodes' masks `mask`, from the pooled `features`.
+struct mask_row_element {
+  view<float> out;
+  view<const float> features;
+  view<const std::uint32_t> mask;
+  std::size_t c;
+  DISC_HD void operator()(std::size_t i) const {
+    out[i] = features[std::size_t{mask[i / c]} * c + i % c];
+  }
+};
+
 /// Rows of `pooled` for the segment nodes' masks.
 template <class P, class M>
 buffer<float, M> node_rows(const P& policy, const pooled_masks<M>& pooled,
                            view<const std::uint32_t> mask) {
   const std::size_t c = pooled.channels;
   buffer<float, M> out(policy, mask.size() * c);
-  auto ov = out.view();
-  auto f = pooled.features.view();
   for_each_index(policy, mask.size() * c,
-                 [=] DISC_HD(std::size_t i) { ov[i] = f[std::size_t{mask[i / c]} * c + i % c]; });
+                 mask_row_element{out.view(), pooled.features.view(), mask, c});
   return out;
 }
+
+/// offsets[m] = the first voxel of mask m's segment: that of the first kept mask not below m.
+struct mask_voxel_offset {
+  view<std::uint32_t> offsets;
+  view<const std::uint32_t> kept;
+  view<const std::uint32_t> segment_offsets;
+  DISC_HD void operator()(std::size_t m) const {
+    offsets[m] = segment_offsets[lower_index(kept, static_cast<std::uint32_t>(m))];
+  }
+};
 
 /// The per-mask voxel CSR of the front end's segments (segments are the kept masks, ascending),
 /// so view_quality sees each mask's voxels.
@@ -103,14 +151,18 @@ template <class P, class M>
 buffer<std::uint32_t, M> mask_voxel_offsets(const P& policy, const frontend_result<M>& fe,
                                             std::uint32_t masks) {
   buffer<std::uint32_t, M> out(policy, std::size_t{masks} + 1);
-  auto ov = out.view();
-  auto kept = view<const std::uint32_t>(fe.filtered.kept.view());
-  auto seg_off = fe.voxels.offsets.view();
-  for_each_index(policy, std::size_t{masks} + 1, [=] DISC_HD(std::size_t m) {
-    ov[m] = seg_off[lower_index(kept, static_cast<std::uint32_t>(m))];
-  });
+  for_each_index(policy, std::size_t{masks} + 1,
+                 mask_voxel_offset{out.view(), fe.filtered.kept.view(), fe.voxels.offsets.view()});
   return out;
 }
+
+/// quality[j] = the CLIP view quality of segment node j's mask.
+struct segment_quality {
+  view<float> quality;
+  view<const quality_factors> factors;
+  view<const std::uint32_t> mask;
+  DISC_HD void operator()(std::size_t j) const { quality[j] = factors[mask[j]].quality; }
+};
 
 template <class P, class M, class T>
 frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
@@ -136,10 +188,7 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
   out.dino = node_rows(policy, dino, seg.mask.view());
   out.clip = node_rows(policy, clip, seg.mask.view());
   out.quality = buffer<float, M>(policy, seg.count);
-  auto qo = out.quality.view();
-  auto qv = q.view();
-  auto mv = seg.mask.view();
-  for_each_index(policy, seg.count, [=] DISC_HD(std::size_t j) { qo[j] = qv[mv[j]].quality; });
+  for_each_index(policy, seg.count, segment_quality{out.quality.view(), q.view(), seg.mask.view()});
   segment_colours(policy, f.masks, f.colour, seg.mask.view(), out.colour, out.colour_weight);
   return out;
 }
@@ -170,19 +219,61 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
   validate(policy, f.clip, where, true);
 }
 
+/// 1 when changed node nodes[j] is a segment whose survivor existed before the frame, else 0.
+struct associated_segment_count {
+  node_voxels nv;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  std::size_t first_new;
+  DISC_HD std::size_t operator()(std::size_t j) const {
+    return !nv.is_instance(nodes[j]) && survivor[j] < first_new ? 1u : 0u;
+  }
+};
+
 /// Segment nodes of the plan that joined an instance that existed before the frame.
 template <class P, class M>
 std::size_t count_associated(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
                              std::size_t first_new) {
-  auto cn = plan.nodes.view();
-  auto sv = plan.survivor.view();
   return transform_reduce(
       policy, plan.nodes.size(),
-      [=] DISC_HD(std::size_t j) -> std::size_t {
-        return !nv.is_instance(cn[j]) && sv[j] < first_new ? 1u : 0u;
-      },
+      associated_segment_count{nv, plan.nodes.view(), plan.survivor.view(), first_new},
       std::size_t{0}, plus{});
 }
+
+/// Whether instance i is alive with fewer voxels or observations than the minimums (drop_small).
+struct is_small_record {
+  view<instance_record> rec;
+  std::uint32_t min_voxels;
+  std::uint32_t min_observations;
+  DISC_HD bool operator()(std::size_t i) const {
+    return rec[i].alive
+           && (rec[i].voxel_count < min_voxels || rec[i].observations < min_observations);
+  }
+};
+
+/// 1 when instance i is small (is_small_record), else 0.
+struct small_record_count {
+  is_small_record small;
+  DISC_HD std::size_t operator()(std::size_t i) const { return small(i) ? 1u : 0u; }
+};
+
+/// The voxels of instance i when it is small (is_small_record), else 0.
+struct small_record_voxels {
+  is_small_record small;
+  view<instance_record> rec;
+  DISC_HD std::size_t operator()(std::size_t i) const { return small(i) ? rec[i].voxel_count : 0u; }
+};
+
+/// Drops instance i when it is small (is_small_record): dead, without a survivor.
+struct drop_small_record {
+  is_small_record small;
+  view<instance_record> rec;
+  DISC_HD void operator()(std::size_t i) const {
+    if (!small(i)) return;
+    rec[i].alive = 0;
+    rec[i].parent = instance_record::none;
+  }
+};
 
 /// Drops alive instances with fewer voxels or observations than the minimums; returns how many.
 template <class P, class M>
@@ -190,22 +281,12 @@ std::size_t drop_small(const P& policy, instance_map<M>& map, std::uint32_t min_
                        std::uint32_t min_observations) {
   auto rec = map.records_storage();
   const std::size_t n = map.size();
-  auto small = [=] DISC_HD(std::size_t i) {
-    return rec[i].alive
-           && (rec[i].voxel_count < min_voxels || rec[i].observations < min_observations);
-  };
-  const std::size_t dropped = transform_reduce(
-      policy, n, [=] DISC_HD(std::size_t i) -> std::size_t { return small(i) ? 1u : 0u; },
-      std::size_t{0}, plus{});
-  const std::size_t voxels = transform_reduce(
-      policy, n,
-      [=] DISC_HD(std::size_t i) -> std::size_t { return small(i) ? rec[i].voxel_count : 0u; },
-      std::size_t{0}, plus{});
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    if (!small(i)) return;
-    rec[i].alive = 0;
-    rec[i].parent = instance_record::none;
-  });
+  const is_small_record small{rec, min_voxels, min_observations};
+  const std::size_t dropped =
+      transform_reduce(policy, n, small_record_count{small}, std::size_t{0}, plus{});
+  const std::size_t voxels =
+      transform_reduce(policy, n, small_record_voxels{small, rec}, std::size_t{0}, plus{});
+  for_each_index(policy, n, drop_small_record{small, rec});
   map.commit(n, map.heap_used(), map.alive_count() - dropped, map.voxel_count() - voxels);
   return dropped;
 }

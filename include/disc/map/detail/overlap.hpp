@@ -7,6 +7,7 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/map/detail/common_ops.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -56,26 +57,64 @@ DISC_HD inline std::uint32_t pair_second(std::uint64_t p) {
   return static_cast<std::uint32_t>(p & 0xffffffffu);
 }
 
+/// The voxels of node i.
+struct node_size {
+  node_voxels nv;
+  DISC_HD std::uint32_t operator()(std::size_t i) const {
+    return nv.size(static_cast<std::uint32_t>(i));
+  }
+};
+
+/// Item t: voxel k of node r.
+struct node_item {
+  node_voxels nv;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> owners;
+  DISC_HD void operator()(std::uint32_t r, std::uint32_t k, std::size_t t) const {
+    keys[t] = nv.at(r, k).bits;
+    owners[t] = r;
+  }
+};
+
 /// Every voxel of every node as (voxel, node) items, sorted by voxel with owners ascending.
 template <class P, class M = memory_space_t<P>>
 void node_items(const P& policy, const node_voxels& nv, buffer<std::uint64_t, M>& keys,
                 buffer<std::uint32_t, M>& owners) {
   const std::uint32_t n = nv.nodes();
   buffer<std::uint32_t, M> offsets(policy, std::size_t{n} + 1);
-  const std::size_t total = range_offsets(
-      policy, n, [=] DISC_HD(std::size_t i) { return nv.size(static_cast<std::uint32_t>(i)); },
-      offsets.view());
+  const std::size_t total = range_offsets(policy, n, node_size{nv}, offsets.view());
   keys = buffer<std::uint64_t, M>(policy, total);
   owners = buffer<std::uint32_t, M>(policy, total);
-  auto kv = keys.view();
-  auto ov = owners.view();
-  for_each_range_element(policy, offsets.view(), total,
-                         [=] DISC_HD(std::uint32_t r, std::uint32_t k, std::size_t t) {
-                           kv[t] = nv.at(r, k).bits;
-                           ov[t] = r;
-                         });
+  for_each_range_element(policy, offsets.view(), total, node_item{nv, keys.view(), owners.view()});
   sort_by_key(policy, keys, owners);  // stable: owners ascending within a voxel
 }
+
+/// The owner pairs of run r (from run_start[r] to run_start[r + 1]): len(len-1)/2.
+struct owner_pair_count {
+  view<std::uint32_t> run_start;
+  DISC_HD std::uint32_t operator()(std::size_t r) const {
+    const std::uint32_t len = run_start[r + 1] - run_start[r];
+    return len * (len - 1) / 2;
+  }
+};
+
+/// codes[t] = pair k (a << 32 | b) of run r's owners, in row-major order of (i, j), i < j.
+struct owner_pair_of {
+  view<std::uint32_t> run_start;
+  view<const std::uint32_t> owners;
+  view<std::uint64_t> codes;
+  DISC_HD void operator()(std::uint32_t r, std::uint32_t k, std::size_t t) const {
+    const std::uint32_t len = run_start[r + 1] - run_start[r];
+    std::uint32_t i = 0, row = len - 1;
+    while (k >= row) {
+      k -= row;
+      ++i;
+      --row;
+    }
+    const std::uint32_t a = owners[run_start[r] + i], b = owners[run_start[r] + i + 1 + k];
+    codes[t] = (std::uint64_t{a} << 32) | b;
+  }
+};
 
 /// Every pair of nodes sharing a voxel, with the number of voxels shared, from (voxel, node)
 /// items sorted by voxel with owners ascending and unique within a voxel.
@@ -85,35 +124,14 @@ node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& 
   const std::size_t items = keys.size();
   auto kv = keys.view();
   buffer<std::uint32_t, M> run_start(policy, items + 1);
-  const std::size_t runs = select_indices(policy, items, run_start, [=] DISC_HD(std::uint32_t j) {
-    return j == 0 || kv[j] != kv[j - 1];
-  });
+  const std::size_t runs = select_indices(policy, items, run_start, is_run_head{kv});
   fill(policy, run_start.view().subview(runs, 1), static_cast<std::uint32_t>(items));
   auto rs = run_start.view();
   auto ov = owners.view();
   buffer<std::uint32_t, M> pair_offsets(policy, runs + 1);
-  const std::size_t total = range_offsets(
-      policy, runs,
-      [=] DISC_HD(std::size_t r) {
-        const std::uint32_t len = rs[r + 1] - rs[r];
-        return len * (len - 1) / 2;
-      },
-      pair_offsets.view());
+  const std::size_t total = range_offsets(policy, runs, owner_pair_count{rs}, pair_offsets.view());
   buffer<std::uint64_t, M> codes(policy, total);
-  auto cv = codes.view();
-  for_each_range_element(policy, pair_offsets.view(), total,
-                         [=] DISC_HD(std::uint32_t r, std::uint32_t k, std::size_t t) {
-                           // k-th pair (i, j), i < j, of the run's owners in row-major order.
-                           const std::uint32_t len = rs[r + 1] - rs[r];
-                           std::uint32_t i = 0, row = len - 1;
-                           while (k >= row) {
-                             k -= row;
-                             ++i;
-                             --row;
-                           }
-                           const std::uint32_t a = ov[rs[r] + i], b = ov[rs[r] + i + 1 + k];
-                           cv[t] = (std::uint64_t{a} << 32) | b;
-                         });
+  for_each_range_element(policy, pair_offsets.view(), total, owner_pair_of{rs, ov, codes.view()});
   sort(policy, codes);
   node_overlaps<M> out{buffer<std::uint64_t, M>(policy, total),
                        buffer<std::uint32_t, M>(policy, total), 0};

@@ -84,6 +84,44 @@ struct region_pairs {
   }
 };
 
+/// The x slabs of pair p's box intersection.
+struct region_slab_count {
+  region_pairs rp;
+  DISC_HD std::uint32_t operator()(std::size_t p) const { return rp.range(p).slabs(); }
+};
+
+/// at[t] = the voxels of slab t (of the CSR slab offsets `so`), 0 for the entry past the last.
+struct count_slab_voxels {
+  region_pairs rp;
+  view<const std::uint32_t> so;
+  view<std::uint32_t> at;
+  std::size_t slabs;
+  DISC_HD void operator()(std::size_t t) const {
+    std::uint32_t c = 0;
+    if (t < slabs) {
+      const std::uint32_t p = segment_of(so, static_cast<std::int64_t>(t));
+      rp.visit(p, static_cast<std::uint32_t>(t - so[p]), [&](voxel_key) { ++c; });
+    }
+    at[t] = c;
+  }
+};
+
+/// Writes the voxels of slab k of pair p as (key, instance) from position at[t] on.
+struct write_slab_voxels {
+  region_pairs rp;
+  view<std::uint32_t> at;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> owners;
+  DISC_HD void operator()(std::uint32_t p, std::uint32_t k, std::size_t t) const {
+    std::uint32_t w = at[t];
+    const std::uint32_t id = rp.instance(p);
+    rp.visit(p, k, [&](voxel_key key) {
+      keys[w] = key.bits;
+      owners[w++] = id;
+    });
+  }
+};
+
 /// The pairs' instance voxels inside their paired boxes as (voxel, instance id), unsorted and
 /// possibly repeated (a voxel inside two boxes of the same instance), written after `reserve`
 /// free leading entries that the caller fills.
@@ -92,36 +130,55 @@ void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
                    std::size_t trailing, buffer<std::uint64_t, M>& keys,
                    buffer<std::uint32_t, M>& owners) {
   buffer<std::uint32_t, M> slab_offsets(policy, rp.pairs.size() + 1);
-  const std::size_t slabs = range_offsets(
-      policy, rp.pairs.size(), [=] DISC_HD(std::size_t p) { return rp.range(p).slabs(); },
-      slab_offsets.view());
+  const std::size_t slabs =
+      range_offsets(policy, rp.pairs.size(), region_slab_count{rp}, slab_offsets.view());
   buffer<std::uint32_t, M> at(policy, slabs + 1);
   const view<const std::uint32_t> so = slab_offsets.view();
   auto av = at.view();
-  for_each_index(policy, slabs + 1, [=] DISC_HD(std::size_t t) {
-    std::uint32_t c = 0;
-    if (t < slabs) {
-      const std::uint32_t p = segment_of(so, static_cast<std::int64_t>(t));
-      rp.visit(p, static_cast<std::uint32_t>(t - so[p]), [&](voxel_key) { ++c; });
-    }
-    av[t] = c;
-  });
+  for_each_index(policy, slabs + 1, count_slab_voxels{rp, so, av, slabs});
   exclusive_scan(policy, at, at, 0u);
   const std::size_t inside = to_host(policy, av.subview(slabs, 1))[0];
   keys = buffer<std::uint64_t, M>(policy, reserve + inside + trailing);
   owners = buffer<std::uint32_t, M>(policy, reserve + inside + trailing);
-  auto kv = keys.view().subview(reserve, inside);
-  auto ov = owners.view().subview(reserve, inside);
   for_each_range_element(policy, so, slabs,
-                         [=] DISC_HD(std::uint32_t p, std::uint32_t k, std::size_t t) {
-                           std::uint32_t w = av[t];
-                           const std::uint32_t id = rp.instance(p);
-                           rp.visit(p, k, [&](voxel_key key) {
-                             kv[w] = key.bits;
-                             ov[w++] = id;
-                           });
-                         });
+                         write_slab_voxels{rp, av, keys.view().subview(reserve, inside),
+                                           owners.view().subview(reserve, inside)});
 }
+
+/// The voxels of segment s (segment node nv.active.size() + s).
+struct segment_node_size {
+  node_voxels nv;
+  DISC_HD std::uint32_t operator()(std::size_t s) const { return nv.seg_count[s]; }
+};
+
+/// Item i's owner, an instance id, becomes its node: the id's rank in `active`.
+struct instance_to_node {
+  view<const std::uint32_t> active;
+  view<std::uint32_t> owners;
+  DISC_HD void operator()(std::size_t i) const { owners[i] = lower_index(active, owners[i]); }
+};
+
+/// Item inside + t: voxel k of segment node a + s.
+struct segment_item {
+  node_voxels nv;
+  std::uint32_t a;
+  std::size_t inside;
+  view<std::uint64_t> keys;
+  view<std::uint32_t> owners;
+  DISC_HD void operator()(std::uint32_t s, std::uint32_t k, std::size_t t) const {
+    keys[inside + t] = nv.at(a + s, k).bits;
+    owners[inside + t] = a + s;
+  }
+};
+
+/// Whether sorted item j is the first of its (voxel, node).
+struct is_unique_item {
+  view<std::uint64_t> keys;
+  view<std::uint32_t> owners;
+  DISC_HD bool operator()(std::uint32_t j) const {
+    return j == 0 || keys[j] != keys[j - 1] || owners[j] != owners[j - 1];
+  }
+};
 
 /// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
 /// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels,
@@ -131,26 +188,18 @@ void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv
                   buffer<std::uint64_t, M>& keys, buffer<std::uint32_t, M>& owners) {
   const auto a = static_cast<std::uint32_t>(nv.active.size());
   buffer<std::uint32_t, M> seg_offsets(policy, nv.seg_begin.size() + 1);
-  const std::size_t seg_total = range_offsets(
-      policy, nv.seg_begin.size(), [=] DISC_HD(std::size_t s) { return nv.seg_count[s]; },
-      seg_offsets.view());
+  const std::size_t seg_total =
+      range_offsets(policy, nv.seg_begin.size(), segment_node_size{nv}, seg_offsets.view());
   region_voxels(policy, rp, 0, seg_total, keys, owners);
   const std::size_t inside = keys.size() - seg_total;
   auto kv = keys.view();
   auto ov = owners.view();
-  const auto active = nv.active;
-  for_each_index(policy, inside,
-                 [=] DISC_HD(std::size_t i) { ov[i] = lower_index(active, ov[i]); });
+  for_each_index(policy, inside, instance_to_node{nv.active, ov});
   for_each_range_element(policy, seg_offsets.view(), seg_total,
-                         [=] DISC_HD(std::uint32_t s, std::uint32_t k, std::size_t t) {
-                           kv[inside + t] = nv.at(a + s, k).bits;
-                           ov[inside + t] = a + s;
-                         });
+                         segment_item{nv, a, inside, kv, ov});
   sort_by_key(policy, keys, owners);  // stable: owners stay ascending within a voxel
   buffer<std::uint32_t, M> keep(policy, keys.size());
-  const std::size_t u = select_indices(policy, keys.size(), keep, [=] DISC_HD(std::uint32_t j) {
-    return j == 0 || kv[j] != kv[j - 1] || ov[j] != ov[j - 1];
-  });
+  const std::size_t u = select_indices(policy, keys.size(), keep, is_unique_item{kv, ov});
   if (u == keys.size()) return;
   buffer<std::uint64_t, M> k2(policy, u);
   buffer<std::uint32_t, M> o2(policy, u);

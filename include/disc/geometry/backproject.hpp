@@ -75,6 +75,32 @@ struct depth_counts {
   }
 };
 
+/// Whether element base + i lies in a segment and its pixel has valid depth: the elements that
+/// become points.
+struct has_depth_point {
+  segment_element el;
+  depth_view depth;
+  std::size_t base;
+  DISC_HD bool operator()(std::uint32_t i) const {
+    std::size_t p = 0;
+    return el.segment(base + i, p) != segment_element::none && depth.at(p) > 0.0f;
+  }
+};
+
+/// Writes the segment and pixel of selected binary-stack element base + tmp[i] (elements are
+/// segment-major over hw pixels).
+struct write_binary_element {
+  std::size_t base;
+  view<const std::uint32_t> tmp;
+  std::size_t hw;
+  view<std::uint32_t> k_out, p_out;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::size_t e = base + tmp[i];
+    k_out[i] = static_cast<std::uint32_t>(e / hw);
+    p_out[i] = static_cast<std::uint32_t>(e % hw);
+  }
+};
+
 /// Fills keys (segment) and pixel of the selected elements of a binary stack, in element order,
 /// chunk by chunk so the scratch stays bounded.
 template <execution_policy P>
@@ -87,20 +113,50 @@ void select_binary(const P& policy, const segment_element& el, const depth_view&
   std::size_t written = 0;
   for (std::size_t base = 0; base < elements; base += chunk) {
     const std::size_t n = elements - base < chunk ? elements - base : chunk;
-    const std::size_t got = select_indices(policy, n, tmp, [=] DISC_HD(std::uint32_t i) {
-      std::size_t p = 0;
-      return el.segment(base + i, p) != segment_element::none && depth.at(p) > 0.0f;
-    });
-    auto k_out = keys.subview(written, got);
-    auto p_out = pixels.subview(written, got);
-    for_each_index(policy, got, [=] DISC_HD(std::size_t i) {
-      const std::size_t e = base + tmp[i];
-      k_out[i] = static_cast<std::uint32_t>(e / hw);
-      p_out[i] = static_cast<std::uint32_t>(e % hw);
-    });
+    const std::size_t got = select_indices(policy, n, tmp, has_depth_point{el, depth, base});
+    for_each_index(policy, got,
+                   write_binary_element{base, tmp, hw, keys.subview(written, got),
+                                        pixels.subview(written, got)});
     written += got;
   }
 }
+
+/// The element's depth census: valid or invalid depth when it lies in a segment, else nothing.
+struct count_element_depth {
+  segment_element el;
+  depth_view depth;
+  DISC_HD depth_counts operator()(std::size_t e) const {
+    std::size_t p = 0;
+    if (el.segment(e, p) == segment_element::none) return depth_counts{};
+    return depth.at(p) > 0.0f ? depth_counts{1, 0} : depth_counts{0, 1};
+  }
+};
+
+/// Writes k[i] = the segment of selected label-image pixel pix[i].
+struct write_pixel_segment {
+  segment_element el;
+  view<std::uint32_t> k;
+  view<const std::uint32_t> pix;
+  DISC_HD void operator()(std::size_t i) const {
+    std::size_t p = 0;
+    k[i] = el.segment(pix[i], p);
+  }
+};
+
+/// Writes pts[i] = the world-frame point of pixel pix[i] (row-major, w columns) at its depth.
+struct unproject_pixel {
+  view<const std::uint32_t> pix;
+  std::size_t w;
+  view<vec3f> pts;
+  rigid_transform pose;
+  pinhole_camera cam;
+  depth_view depth;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::size_t p = pix[i];
+    const float u = static_cast<float>(p % w), v = static_cast<float>(p / w);
+    pts[i] = pose.apply(cam.unproject(u, v, depth.at(p)));
+  }
+};
 
 template <execution_policy P>
 segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const pinhole_camera& cam,
@@ -111,32 +167,17 @@ segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const p
   using M = memory_space_t<P>;
   const std::size_t hw = cam.pixel_count();
   const std::size_t elements = el.masks.is_label_image() ? hw : hw * segments;
-  const depth_counts counts = transform_reduce(
-      policy, elements,
-      [=] DISC_HD(std::size_t e) {
-        std::size_t p = 0;
-        if (el.segment(e, p) == segment_element::none) return depth_counts{};
-        return depth.at(p) > 0.0f ? depth_counts{1, 0} : depth_counts{0, 1};
-      },
-      depth_counts{}, plus{});
+  const depth_counts counts =
+      transform_reduce(policy, elements, count_element_depth{el, depth}, depth_counts{}, plus{});
   segment_points<M> r;
   r.segment_count = segments;
   r.skipped_invalid_depth = counts.invalid;
   buffer<std::uint32_t, M> keys(policy, counts.valid);
   r.pixel = buffer<std::uint32_t, M>(policy, el.masks.is_label_image() ? hw : counts.valid);
   if (el.masks.is_label_image()) {
-    auto pix = r.pixel.view();
-    select_indices(policy, hw, pix, [=] DISC_HD(std::uint32_t i) {
-      std::size_t p = 0;
-      return el.segment(i, p) != segment_element::none && depth.at(p) > 0.0f;
-    });
+    select_indices(policy, hw, r.pixel.view(), has_depth_point{el, depth, 0});
     r.pixel.resize(policy, counts.valid);
-    auto k = keys.view();
-    pix = r.pixel.view();
-    for_each_index(policy, counts.valid, [=] DISC_HD(std::size_t i) {
-      std::size_t p = 0;
-      k[i] = el.segment(pix[i], p);
-    });
+    for_each_index(policy, counts.valid, write_pixel_segment{el, keys.view(), r.pixel.view()});
     sort_by_key(policy, keys, r.pixel);  // stable: pixel order within a segment
   } else {
     select_binary(policy, el, depth, elements, keys.view(), r.pixel.view());
@@ -146,14 +187,9 @@ segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const p
   sequence(policy, queries, 0u);
   lower_bound(policy, keys, queries, r.offsets);
   r.points = buffer<vec3f, M>(policy, counts.valid);
-  auto pts = r.points.view();
-  auto pix = r.pixel.view();
-  const std::size_t w = static_cast<std::size_t>(cam.width);
-  for_each_index(policy, counts.valid, [=] DISC_HD(std::size_t i) {
-    const std::size_t p = pix[i];
-    const float u = static_cast<float>(p % w), v = static_cast<float>(p / w);
-    pts[i] = pose.apply(cam.unproject(u, v, depth.at(p)));
-  });
+  for_each_index(policy, counts.valid,
+                 unproject_pixel{r.pixel.view(), static_cast<std::size_t>(cam.width),
+                                 r.points.view(), pose, cam, depth});
   return r;
 }
 

@@ -34,6 +34,59 @@ struct depth_segmentation {
   std::uint32_t count = 0;
 };
 
+namespace detail {
+
+/// Unites pixel p with its right and lower neighbours where both have normals and lie on one
+/// smooth surface (depth jump within jump * z, normals within min_cos).
+struct unite_smooth_neighbours {
+  view<const vec3f> nv;
+  depth_view depth;
+  std::size_t w, n;
+  float jump, min_cos;
+  view<std::uint32_t> pv;
+  DISC_HD void operator()(std::size_t p) const {
+    if (!has_normal(nv, p)) return;
+    const float z = depth.at(p);
+    const std::size_t right = p + 1, down = p + w;
+    if ((p % w) + 1 < w && has_normal(nv, right) && std::abs(depth.at(right) - z) <= jump * z
+        && dot(nv[p], nv[right]) >= min_cos)
+      uf_unite(pv, static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(right));
+    if (down < n && has_normal(nv, down) && std::abs(depth.at(down) - z) <= jump * z
+        && dot(nv[p], nv[down]) >= min_cos)
+      uf_unite(pv, static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(down));
+  }
+};
+
+/// Counts pixel p (with a normal) in the size of its region's root pv[p].
+struct count_region_pixel {
+  view<const vec3f> nv;
+  view<const std::uint32_t> pv;
+  view<std::uint32_t> sv;
+  DISC_HD void operator()(std::size_t p) const {
+    if (has_normal(nv, p)) atomic_fetch_add(sv[pv[p]], 1u);
+  }
+};
+
+/// Whether p is the root of a region of at least min_px pixels: the regions that get labels.
+struct is_large_region_root {
+  view<const std::uint32_t> pv, sv;
+  std::uint32_t min_px;
+  DISC_HD bool operator()(std::uint32_t p) const { return pv[p] == p && sv[p] >= min_px; }
+};
+
+/// Writes pixel p's label: 1 + the rank of its root among the sorted kept roots rv, else 0.
+struct write_region_label {
+  view<const std::uint32_t> rv, pv;
+  view<const vec3f> nv;
+  view<std::int32_t> lv;
+  DISC_HD void operator()(std::size_t p) const {
+    const std::size_t at = sorted_find(rv, pv[p]);
+    lv[p] = has_normal(nv, p) && at < rv.size() ? static_cast<std::int32_t>(at + 1) : 0;
+  }
+};
+
+}  // namespace detail
+
 /// Segments the valid-depth pixels with a normal into connected smooth regions (4-neighbours,
 /// one lock-free union-find over the image); regions of at least min_pixels get labels 1, 2, ...
 /// in order of their first pixel (row-major), so the result is the same on both backends.
@@ -49,42 +102,27 @@ depth_segmentation<memory_space_t<P>> depth_segments(const P& policy, const pinh
   require(config.max_normal_angle >= 0 && config.max_normal_angle <= 3.1416f, where,
           "max_normal_angle must lie in [0, pi]");
   const auto normals = compute_normals(policy, camera, depth);
-  const std::size_t n = camera.pixel_count(), w = static_cast<std::size_t>(camera.width);
+  const std::size_t n = camera.pixel_count();
   buffer<std::uint32_t, M> parent(policy, n);
   sequence(policy, parent, 0u);
   auto pv = parent.view();
-  auto nv = view<const vec3f>(normals.view());
-  const float jump = config.max_depth_jump, min_cos = std::cos(config.max_normal_angle);
-  for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
-    if (!detail::has_normal(nv, p)) return;
-    const float z = depth.at(p);
-    const std::size_t right = p + 1, down = p + w;
-    if ((p % w) + 1 < w && detail::has_normal(nv, right)
-        && std::abs(depth.at(right) - z) <= jump * z && dot(nv[p], nv[right]) >= min_cos)
-      detail::uf_unite(pv, static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(right));
-    if (down < n && detail::has_normal(nv, down) && std::abs(depth.at(down) - z) <= jump * z
-        && dot(nv[p], nv[down]) >= min_cos)
-      detail::uf_unite(pv, static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(down));
-  });
+  for_each_index(policy, n,
+                 detail::unite_smooth_neighbours{
+                     normals.view(), depth, static_cast<std::size_t>(camera.width), n,
+                     config.max_depth_jump, std::cos(config.max_normal_angle), pv});
   buffer<std::uint32_t, M> size(policy, n);
   fill(policy, size, 0u);
-  auto sv = size.view();
   detail::uf_flatten(policy, pv);
-  for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
-    if (detail::has_normal(nv, p)) atomic_fetch_add(sv[pv[p]], 1u);
-  });
+  for_each_index(policy, n, detail::count_region_pixel{normals.view(), pv, size.view()});
   buffer<std::uint32_t, M> roots(policy, n);
-  const std::uint32_t min_px = config.min_pixels > 0 ? config.min_pixels : 1u;
-  const std::size_t k = select_indices(
-      policy, n, roots, [=] DISC_HD(std::uint32_t p) { return pv[p] == p && sv[p] >= min_px; });
+  const std::size_t k =
+      select_indices(policy, n, roots,
+                     detail::is_large_region_root{pv, size.view(),
+                                                  config.min_pixels > 0 ? config.min_pixels : 1u});
   roots.resize(policy, k);
   depth_segmentation<M> out{buffer<std::int32_t, M>(policy, n), static_cast<std::uint32_t>(k)};
-  auto lv = out.labels.view();
-  auto rv = view<const std::uint32_t>(roots.view());
-  for_each_index(policy, n, [=] DISC_HD(std::size_t p) {
-    const std::size_t at = detail::sorted_find(rv, pv[p]);
-    lv[p] = detail::has_normal(nv, p) && at < rv.size() ? static_cast<std::int32_t>(at + 1) : 0;
-  });
+  for_each_index(policy, n,
+                 detail::write_region_label{roots.view(), pv, normals.view(), out.labels.view()});
   return out;
 }
 

@@ -179,6 +179,42 @@ buffer<mask_stats, memory_space_t<P>> compute_mask_stats(const P& policy,
   return detail::mask_stats_unchecked(policy, masks, depth, where);
 }
 
+namespace detail {
+
+/// Writes mask k's verdict (confidence 1 when conf is empty), and flags[k] = 1 when it is kept:
+/// the flags that filter_masks scans into segment numbers.
+struct classify_each_mask {
+  view<const float> conf;
+  view<const mask_stats> stats;
+  mask_filter_config config;
+  double pixels;
+  view<mask_verdict> verdicts;
+  view<std::uint32_t> flags;
+  DISC_HD void operator()(std::size_t k) const {
+    const float c = conf.empty() ? 1.0f : conf[k];
+    verdicts[k] = classify_mask(stats[k], c, config, pixels);
+    flags[k] = verdicts[k] == mask_verdict::kept ? 1u : 0u;
+  }
+};
+
+/// Whether mask k is kept.
+struct is_kept_mask {
+  view<const mask_verdict> verdicts;
+  DISC_HD bool operator()(std::uint32_t k) const { return verdicts[k] == mask_verdict::kept; }
+};
+
+/// Overwrites the segment number of every dropped mask k with no_segment.
+template <memory_space M>
+struct mark_dropped_mask {
+  view<const mask_verdict> verdicts;
+  view<std::uint32_t> flags;
+  DISC_HD void operator()(std::size_t k) const {
+    if (verdicts[k] != mask_verdict::kept) flags[k] = mask_filter_result<M>::no_segment;
+  }
+};
+
+}  // namespace detail
+
 /// Mask statistics and the filters of `config`: a verdict per mask and the kept masks as
 /// segments. Errors as compute_mask_stats, and for NaN thresholds.
 template <execution_policy P>
@@ -200,25 +236,16 @@ mask_filter_result<memory_space_t<P>> filter_masks(const P& policy, const pinhol
   r.verdicts = buffer<mask_verdict, M>(policy, n);
   r.segment_of_mask = buffer<std::uint32_t, M>(policy, n);
   r.kept = buffer<std::uint32_t, M>(policy, n);
-  const double pixels = static_cast<double>(camera.pixel_count());
-  auto stats = r.stats.view();
-  auto verdicts = r.verdicts.view();
   auto flags = r.segment_of_mask.view();
-  auto conf = masks.confidence;
-  for_each_index(policy, n, [=] DISC_HD(std::size_t k) {
-    const float c = conf.empty() ? 1.0f : conf[k];
-    verdicts[k] = classify_mask(stats[k], c, config, pixels);
-    flags[k] = verdicts[k] == mask_verdict::kept ? 1u : 0u;
-  });
-  r.kept_count =
-      static_cast<std::uint32_t>(select_indices(policy, n, r.kept, [=] DISC_HD(std::uint32_t k) {
-        return verdicts[k] == mask_verdict::kept;
-      }));
+  for_each_index(policy, n,
+                 detail::classify_each_mask{masks.confidence, r.stats.view(), config,
+                                            static_cast<double>(camera.pixel_count()),
+                                            r.verdicts.view(), flags});
+  r.kept_count = static_cast<std::uint32_t>(
+      select_indices(policy, n, r.kept, detail::is_kept_mask{r.verdicts.view()}));
   r.kept.resize(policy, r.kept_count);
   exclusive_scan(policy, flags, flags, 0u);
-  for_each_index(policy, n, [=] DISC_HD(std::size_t k) {
-    if (verdicts[k] != mask_verdict::kept) flags[k] = mask_filter_result<M>::no_segment;
-  });
+  for_each_index(policy, n, detail::mark_dropped_mask<M>{r.verdicts.view(), flags});
   r.host_verdicts = to_host(policy, r.verdicts);
   return r;
 }

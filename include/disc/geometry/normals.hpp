@@ -74,16 +74,26 @@ DISC_HD inline vec3f normalized_or_zero(vec3f a) {
   return len > 0.0f && std::isfinite(len) ? a * (1.0f / len) : vec3f{0, 0, 0};
 }
 
+/// Writes n[i] = the normal of pixel i (row-major, w columns).
+struct write_pixel_normal {
+  pinhole_camera cam;
+  depth_view depth;
+  rigid_transform pose;
+  std::size_t w;
+  view<vec3f> n;
+  DISC_HD void operator()(std::size_t i) const {
+    n[i] = pixel_normal(cam, depth, pose, static_cast<int>(i % w), static_cast<int>(i / w));
+  }
+};
+
 template <execution_policy P>
 buffer<vec3f, memory_space_t<P>> normals_unchecked(const P& policy, const pinhole_camera& cam,
                                                    const depth_view& depth,
                                                    const rigid_transform& pose) {
   buffer<vec3f, memory_space_t<P>> out(policy, cam.pixel_count());
-  auto n = out.view();
-  const std::size_t w = static_cast<std::size_t>(cam.width);
-  for_each_index(policy, cam.pixel_count(), [=] DISC_HD(std::size_t i) {
-    n[i] = pixel_normal(cam, depth, pose, static_cast<int>(i % w), static_cast<int>(i / w));
-  });
+  for_each_index(
+      policy, cam.pixel_count(),
+      write_pixel_normal{cam, depth, pose, static_cast<std::size_t>(cam.width), out.view()});
   return out;
 }
 
@@ -125,6 +135,39 @@ struct voxel_normals {
   buffer<std::uint32_t, M> count;  ///< points per voxel
 };
 
+namespace detail {
+
+/// Writes s[i] = the contribution of point ord[i] (in voxel order) to its voxel's sums.
+struct write_point_normal_sum {
+  view<const std::uint32_t> ord;
+  view<const vec3f> normals, points;
+  vec3f camera_centre;
+  view<voxel_normal_sum> s;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t j = ord[i];
+    s[i] = {normals[j], normalized_or_zero(points[j] - camera_centre), 1u};
+  }
+};
+
+/// Writes voxel rk[i]'s normalised sums and count from run i, skipping runs of no voxel (keys
+/// >= voxel_count).
+struct write_voxel_normal {
+  view<const std::uint32_t> rk;
+  std::size_t voxel_count;
+  view<const voxel_normal_sum> rs;
+  view<vec3f> on, ov;
+  view<std::uint32_t> oc;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t v = rk[i];
+    if (v >= voxel_count) return;
+    on[v] = normalized_or_zero(rs[i].normal);
+    ov[v] = normalized_or_zero(rs[i].view_dir);
+    oc[v] = rs[i].count;
+  }
+};
+
+}  // namespace detail
+
 /// Sums, per voxel v in [0, voxel_count), the normals of the points i with point_voxel[i] == v
 /// and their unit viewing directions (point - camera_centre, normalised), then normalises both
 /// sums (zero when a sum vanishes). Points with point_voxel >= voxel_count (e.g.
@@ -156,30 +199,18 @@ voxel_normals<memory_space_t<P>> accumulate_voxel_normals(const P& policy, Point
   copy(policy, pv, keys);
   sequence(policy, order, 0u);
   sort_by_key(policy, keys, order);
-  auto ord = order.view();
-  auto s = sums.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    const std::uint32_t j = ord[i];
-    s[i] = {normals[j], detail::normalized_or_zero(points[j] - camera_centre), 1u};
-  });
+  for_each_index(
+      policy, n,
+      detail::write_point_normal_sum{order.view(), normals, points, camera_centre, sums.view()});
   const std::size_t runs = reduce_by_key(policy, keys, sums, run_keys, run_sums, plus{});
   voxel_normals<M> r{buffer<vec3f, M>(policy, voxel_count), buffer<vec3f, M>(policy, voxel_count),
                      buffer<std::uint32_t, M>(policy, voxel_count)};
   fill(policy, r.normal, vec3f{0, 0, 0});
   fill(policy, r.view_dir, vec3f{0, 0, 0});
   fill(policy, r.count, 0u);
-  auto rk = run_keys.view();
-  auto rs = run_sums.view();
-  auto on = r.normal.view();
-  auto ov = r.view_dir.view();
-  auto oc = r.count.view();
-  for_each_index(policy, runs, [=] DISC_HD(std::size_t i) {
-    const std::uint32_t v = rk[i];
-    if (v >= voxel_count) return;
-    on[v] = detail::normalized_or_zero(rs[i].normal);
-    ov[v] = detail::normalized_or_zero(rs[i].view_dir);
-    oc[v] = rs[i].count;
-  });
+  for_each_index(policy, runs,
+                 detail::write_voxel_normal{run_keys.view(), voxel_count, run_sums.view(),
+                                            r.normal.view(), r.view_dir.view(), r.count.view()});
   return r;
 }
 

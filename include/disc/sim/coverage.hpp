@@ -54,19 +54,17 @@ struct coverage_report {
 
 namespace detail {
 
-/// The sorted unique codes of every exposed surface voxel: candidates (per primitive, see
-/// candidate_count) are tested in parallel, each finding its primitive by binary search in the
-/// exclusive scan `first` of the candidate counts.
-template <class P>
-buffer<std::uint64_t, memory_space_t<P>> surface_codes(const P& policy, const voxel_coder& coder,
-                                                       view<const surface_primitive> prims,
-                                                       view<const std::uint64_t> first,
-                                                       std::uint64_t total, const bvh_node* nodes,
-                                                       const render_primitive* rprims) {
-  buffer<std::uint64_t, memory_space_t<P>> codes(policy, total);
-  const view<std::uint64_t> out = codes.view();
-  const std::size_t n = prims.size();
-  for_each_index(policy, total, [=] DISC_HD(std::size_t i) {
+/// Writes out[i] = the code of candidate i, or voxel_coder::invalid when it is no exposed
+/// surface voxel; its primitive is the last one whose first candidate first[lo] is <= i.
+struct write_surface_candidate {
+  std::size_t n;
+  view<const std::uint64_t> first;
+  view<const surface_primitive> prims;
+  view<std::uint64_t> out;
+  voxel_coder coder;
+  const bvh_node* nodes;
+  const render_primitive* rprims;
+  DISC_HD void operator()(std::size_t i) const {
     std::size_t lo = 0, hi = n;  // the last primitive whose first candidate is <= i
     while (hi - lo > 1) {
       const std::size_t mid = lo + (hi - lo) / 2;
@@ -80,7 +78,22 @@ buffer<std::uint64_t, memory_space_t<P>> surface_codes(const P& policy, const vo
     out[i] = static_cast<shape>(p.kind) == shape::box
                  ? box_candidate(p, j, coder, nodes, rprims)
                  : curved_candidate(p, j, coder, nodes, rprims);
-  });
+  }
+};
+
+/// The sorted unique codes of every exposed surface voxel: candidates (per primitive, see
+/// candidate_count) are tested in parallel, each finding its primitive by binary search in the
+/// exclusive scan `first` of the candidate counts.
+template <class P>
+buffer<std::uint64_t, memory_space_t<P>> surface_codes(const P& policy, const voxel_coder& coder,
+                                                       view<const surface_primitive> prims,
+                                                       view<const std::uint64_t> first,
+                                                       std::uint64_t total, const bvh_node* nodes,
+                                                       const render_primitive* rprims) {
+  buffer<std::uint64_t, memory_space_t<P>> codes(policy, total);
+  for_each_index(
+      policy, total,
+      write_surface_candidate{prims.size(), first, prims, codes.view(), coder, nodes, rprims});
   sort(policy, codes);
   std::size_t m = unique(policy, codes);
   if (m > 0 && to_host(policy, codes.view().subview(m - 1, 1))[0] == voxel_coder::invalid) --m;
@@ -97,14 +110,18 @@ struct ray_grid {
   float min_depth, max_depth;
 };
 
-/// Casts the rays of one pose and marks the model entries they hit in `seen`; hits outside the
-/// model (and rays whose traversal was lost) are counted in counters[0].
-template <class P>
-void observe_rays(const P& policy, const ray_grid& g, std::size_t rays, const voxel_coder& coder,
-                  const bvh_node* nodes, std::uint32_t node_count, const render_primitive* prims,
-                  view<const std::uint64_t> model, view<std::uint32_t> seen,
-                  view<unsigned long long> counters) {
-  for_each_index(policy, rays, [=] DISC_HD(std::size_t i) {
+/// Casts the ray of sampled pixel i and marks the model entry it hits in `seen`; a lost
+/// traversal or a hit outside the model counts in counters[0].
+struct observe_ray {
+  ray_grid g;
+  const bvh_node* nodes;
+  const render_primitive* prims;
+  std::uint32_t node_count;
+  view<unsigned long long> counters;
+  voxel_coder coder;
+  view<const std::uint64_t> model;
+  view<std::uint32_t> seen;
+  DISC_HD void operator()(std::size_t i) const {
     const int u = static_cast<int>(i % g.cols) * g.stride,
               v = static_cast<int>(i / g.cols) * g.stride;
     const ray r = pixel_ray(g.cam, g.pose, u, v);
@@ -125,19 +142,39 @@ void observe_rays(const P& policy, const ray_grid& g, std::size_t rays, const vo
       atomic_fetch_add(counters[0], 1ull);
     else
       atomic_ref<std::uint32_t>(seen[at]).store(1u, memory_order_relaxed);
-  });
+  }
+};
+
+/// Casts the rays of one pose and marks the model entries they hit in `seen`; hits outside the
+/// model (and rays whose traversal was lost) are counted in counters[0].
+template <class P>
+void observe_rays(const P& policy, const ray_grid& g, std::size_t rays, const voxel_coder& coder,
+                  const bvh_node* nodes, std::uint32_t node_count, const render_primitive* prims,
+                  view<const std::uint64_t> model, view<std::uint32_t> seen,
+                  view<unsigned long long> counters) {
+  for_each_index(policy, rays,
+                 observe_ray{g, nodes, prims, node_count, counters, coder, model, seen});
 }
+
+/// Counts model entry i in its instance's surface voxels, and in its observed ones when seen.
+struct count_instance_voxel {
+  view<const std::uint64_t> model;
+  std::uint64_t radix;
+  view<unsigned long long> surface, observed;
+  view<const std::uint32_t> seen;
+  DISC_HD void operator()(std::size_t i) const {
+    const auto id = static_cast<std::size_t>(model[i] % radix);
+    atomic_fetch_add(surface[id], 1ull);
+    if (seen[i]) atomic_fetch_add(observed[id], 1ull);
+  }
+};
 
 /// Surface and observed voxels per instance.
 template <class P>
 void count_by_instance(const P& policy, view<const std::uint64_t> model,
                        view<const std::uint32_t> seen, std::uint64_t radix,
                        view<unsigned long long> surface, view<unsigned long long> observed) {
-  for_each_index(policy, model.size(), [=] DISC_HD(std::size_t i) {
-    const auto id = static_cast<std::size_t>(model[i] % radix);
-    atomic_fetch_add(surface[id], 1ull);
-    if (seen[i]) atomic_fetch_add(observed[id], 1ull);
-  });
+  for_each_index(policy, model.size(), count_instance_voxel{model, radix, surface, observed, seen});
 }
 
 }  // namespace detail

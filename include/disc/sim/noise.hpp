@@ -81,6 +81,17 @@ DISC_HD inline float noisy_depth(const float* clean, std::size_t i, int w, int h
   return (z >= c.min_depth && z <= c.max_depth) ? z : 0.0f;
 }
 
+/// Writes out[i] = the noisy depth of pixel i of the w x h image `in` in frame `frame`.
+struct write_noisy_depth {
+  view<float> out;
+  const float* in;
+  int w, h;
+  float fx;
+  noise_config c;
+  std::uint64_t frame;
+  DISC_HD void operator()(std::size_t i) const { out[i] = noisy_depth(in, i, w, h, fx, c, frame); }
+};
+
 }  // namespace detail
 
 /// Writes the noisy version of the depth image `clean` (metres, 0 = none, row-major
@@ -114,13 +125,9 @@ void add_sensor_noise(const P& policy, const pinhole_camera& camera, view<const 
           "disparity quantisation needs a positive baseline");
   disc::detail::require_accessible(policy, clean, where, "clean");
   disc::detail::require_accessible(policy, out, where, "out");
-  const float* in = clean.data();
-  const int w = camera.width, h = camera.height;
-  const float fx = camera.fx;
-  const noise_config c = config;
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    out[i] = detail::noisy_depth(in, i, w, h, fx, c, frame);
-  });
+  for_each_index(policy, n,
+                 detail::write_noisy_depth{out, clean.data(), camera.width, camera.height,
+                                           camera.fx, config, frame});
 }
 
 /// add_sensor_noise into a fresh buffer.

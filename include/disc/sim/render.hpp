@@ -113,6 +113,29 @@ DISC_HD inline ray pixel_ray(const pinhole_camera& cam, const rigid_transform& p
   return make_ray(pose.translation(), rotate_rn(pose, c));
 }
 
+/// Casts the ray of pixel i (row-major, w columns) and writes its hit into the non-empty
+/// targets of o; a lost traversal counts in lost[0]. No BVH (nodes null): no hit.
+struct render_pixel {
+  pinhole_camera camera;
+  rigid_transform pose;
+  std::size_t w;
+  const bvh_node* nodes;
+  const render_primitive* prims;
+  std::uint32_t node_count;
+  view<std::uint32_t> lost;
+  render_targets o;
+  DISC_HD void operator()(std::size_t i) const {
+    const ray r = pixel_ray(camera, pose, static_cast<int>(i % w), static_cast<int>(i / w));
+    hit h;
+    if (nodes != nullptr) h = trace(r, nodes, prims, node_count);
+    if (h.lost) atomic_fetch_add(lost[0], 1u);
+    const bool found = h.prim != no_child;
+    if (!o.depth.empty()) o.depth[i] = found ? h.t : 0.0f;
+    if (!o.instance.empty()) o.instance[i] = found ? prims[h.prim].instance : 0u;
+    if (!o.class_id.empty()) o.class_id[i] = found ? prims[h.prim].class_id : 0u;
+  }
+};
+
 }  // namespace detail
 
 /// Ray casts one frame: for every pixel (u, v) the ray from the camera centre through
@@ -139,25 +162,13 @@ void render(const P& policy, const render_scene<memory_space_t<P>>& s, const pin
   check(out.instance, "instance");
   check(out.class_id, "class_id");
   if (out.depth.empty() && out.instance.empty() && out.class_id.empty()) return;
-  const detail::bvh_node* nodes = s.nodes().data();
   const auto node_count = static_cast<std::uint32_t>(s.node_count());
-  const detail::render_primitive* prims = s.primitives().data();
-  const render_targets o = out;
-  const auto w = static_cast<std::size_t>(camera.width);
   buffer<std::uint32_t, memory_space_t<P>> lost(policy, 1);
   fill(policy, lost, 0u);
-  auto lv = lost.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    const detail::ray r =
-        detail::pixel_ray(camera, pose, static_cast<int>(i % w), static_cast<int>(i / w));
-    detail::hit h;
-    if (nodes != nullptr) h = detail::trace(r, nodes, prims, node_count);
-    if (h.lost) atomic_fetch_add(lv[0], 1u);
-    const bool found = h.prim != detail::no_child;
-    if (!o.depth.empty()) o.depth[i] = found ? h.t : 0.0f;
-    if (!o.instance.empty()) o.instance[i] = found ? prims[h.prim].instance : 0u;
-    if (!o.class_id.empty()) o.class_id[i] = found ? prims[h.prim].class_id : 0u;
-  });
+  for_each_index(
+      policy, n,
+      detail::render_pixel{camera, pose, static_cast<std::size_t>(camera.width), s.nodes().data(),
+                           s.primitives().data(), node_count, lost.view(), out});
   const std::uint32_t lost_pixels = to_host(policy, lost)[0];
   require(lost_pixels == 0, where,
           "internal: the BVH traversal of " + std::to_string(lost_pixels)

@@ -11,13 +11,14 @@
 
 namespace disc::detail {
 
-/// core[order[j]] = sorted_core[j] = 1 when sorted point j has at least min_points points within
-/// eps (itself included). Counting stops at min_points. The sorted copy keeps the neighbour loops
-/// below reading flags in the order they visit points.
-template <class P>
-void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t min_points,
-                       view<std::uint8_t> core, view<std::uint8_t> sorted_core) {
-  for_each_index(policy, g.points.size(), [=] DISC_HD(std::size_t j) {
+/// Writes core[order[j]] = sorted_core[j] = 1 when sorted point j has at least min_points points
+/// within eps (itself included); counting stops at min_points.
+struct write_core_flag {
+  grid_ref g;
+  double eps2;
+  std::uint32_t min_points;
+  view<std::uint8_t> core, sorted_core;
+  DISC_HD void operator()(std::size_t j) const {
     const vec3f p = g.points[j];
     std::uint32_t count = 0;
     for (int c = 0; c < 9 && count < min_points; ++c) {
@@ -30,18 +31,26 @@ void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t m
     const std::uint8_t is_core = count >= min_points ? 1 : 0;
     core[g.order[j]] = is_core;
     sorted_core[j] = is_core;
-  });
+  }
+};
+
+/// core[order[j]] = sorted_core[j] = 1 when sorted point j has at least min_points points within
+/// eps (itself included). Counting stops at min_points. The sorted copy keeps the neighbour loops
+/// below reading flags in the order they visit points.
+template <class P>
+void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t min_points,
+                       view<std::uint8_t> core, view<std::uint8_t> sorted_core) {
+  for_each_index(policy, g.points.size(), write_core_flag{g, eps2, min_points, core, sorted_core});
 }
 
-/// Unites every pair of core points within eps; afterwards parent[i] is the smallest input index
-/// of core point i's component (non-core: parent[i] = i). Each pair is visited from one side only:
-/// columns 0-3 are the (dx, dy) < (0, 0) half of the 3 x 3, and column 4 (dx = dy = 0) holds the
-/// z-1, z, z+1 cells in sorted order, whose points before j are the other half.
-template <class P>
-void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
-                        view<const std::uint8_t> sorted_core, view<std::uint32_t> parent) {
-  sequence(policy, parent, std::uint32_t{0});
-  for_each_index(policy, g.points.size(), [=] DISC_HD(std::size_t j) {
+/// Unites core sorted point j with the core points within eps in the half of its neighbourhood
+/// before it (see dbscan_unite_cores).
+struct unite_core_neighbours {
+  grid_ref g;
+  double eps2;
+  view<const std::uint8_t> sorted_core;
+  view<std::uint32_t> parent;
+  DISC_HD void operator()(std::size_t j) const {
     if (!sorted_core[j]) return;
     const std::uint32_t i = g.order[j];
     const vec3f p = g.points[j];
@@ -56,9 +65,51 @@ void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
         if (atomic_load(parent[i]) != atomic_load(parent[o])) uf_unite(parent, i, o);
       }
     }
-  });
+  }
+};
+
+/// Unites every pair of core points within eps; afterwards parent[i] is the smallest input index
+/// of core point i's component (non-core: parent[i] = i). Each pair is visited from one side only:
+/// columns 0-3 are the (dx, dy) < (0, 0) half of the 3 x 3, and column 4 (dx = dy = 0) holds the
+/// z-1, z, z+1 cells in sorted order, whose points before j are the other half.
+template <class P>
+void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
+                        view<const std::uint8_t> sorted_core, view<std::uint32_t> parent) {
+  sequence(policy, parent, std::uint32_t{0});
+  for_each_index(policy, g.points.size(), unite_core_neighbours{g, eps2, sorted_core, parent});
   uf_flatten(policy, parent);  // non-core points are their own roots
 }
+
+/// Writes rank[i] = 1 where point i (< n) is a core point and its component's root.
+struct write_component_head {
+  std::size_t n;
+  view<const std::uint8_t> core;
+  view<const std::uint32_t> parent;
+  view<std::uint32_t> rank;
+  DISC_HD void operator()(std::size_t i) const {
+    rank[i] = (i < n && core[i] && parent[i] == i) ? 1u : 0u;
+  }
+};
+
+/// Writes cluster_offset[s] = the components before segment s's first point offsets[s].
+struct write_cluster_offset {
+  view<const std::uint32_t> rank, offsets;
+  view<std::int32_t> cluster_offset;
+  DISC_HD void operator()(std::size_t s) const {
+    cluster_offset[s] = static_cast<std::int32_t>(rank[offsets[s]]);
+  }
+};
+
+/// Writes labels[i] = core point i's component number within its segment, -1 for the others.
+struct write_core_label {
+  view<const std::uint8_t> core;
+  view<const std::uint32_t> rank, parent, seg;
+  view<const std::int32_t> cluster_offset;
+  view<std::int32_t> labels;
+  DISC_HD void operator()(std::size_t i) const {
+    labels[i] = core[i] ? static_cast<std::int32_t>(rank[parent[i]]) - cluster_offset[seg[i]] : -1;
+  }
+};
 
 /// Numbers components per segment in order of their smallest point index: rank[i] (size n + 1)
 /// counts the component heads before i; cluster_offset[s] = rank[offsets[s]]. Labels core points.
@@ -68,23 +119,19 @@ void dbscan_number(const P& policy, view<const std::uint32_t> parent, view<const
                    view<std::uint32_t> rank, view<std::int32_t> cluster_offset,
                    view<std::int32_t> labels) {
   const std::size_t n = parent.size();
-  for_each_index(policy, n + 1, [=] DISC_HD(std::size_t i) {
-    rank[i] = (i < n && core[i] && parent[i] == i) ? 1u : 0u;
-  });
+  for_each_index(policy, n + 1, write_component_head{n, core, parent, rank});
   exclusive_scan(policy, rank, rank, std::uint32_t{0});
-  for_each_index(policy, offsets.size(), [=] DISC_HD(std::size_t s) {
-    cluster_offset[s] = static_cast<std::int32_t>(rank[offsets[s]]);
-  });
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    labels[i] = core[i] ? static_cast<std::int32_t>(rank[parent[i]]) - cluster_offset[seg[i]] : -1;
-  });
+  for_each_index(policy, offsets.size(), write_cluster_offset{rank, offsets, cluster_offset});
+  for_each_index(policy, n, write_core_label{core, rank, parent, seg, cluster_offset, labels});
 }
 
-/// A border point takes the smallest cluster id among the core points within eps of it.
-template <class P>
-void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::uint8_t> sorted_core,
-                    view<std::int32_t> labels) {
-  for_each_index(policy, g.points.size(), [=] DISC_HD(std::size_t j) {
+/// Writes border sorted point j's label: the smallest among the core points within eps, or -1.
+struct write_border_label {
+  grid_ref g;
+  double eps2;
+  view<const std::uint8_t> sorted_core;
+  view<std::int32_t> labels;
+  DISC_HD void operator()(std::size_t j) const {
     if (sorted_core[j]) return;
     const std::uint32_t i = g.order[j];
     const vec3f p = g.points[j];
@@ -99,13 +146,69 @@ void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::ui
       }
     }
     labels[i] = best == std::numeric_limits<std::int32_t>::max() ? -1 : best;
-  });
+  }
+};
+
+/// A border point takes the smallest cluster id among the core points within eps of it.
+template <class P>
+void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::uint8_t> sorted_core,
+                    view<std::int32_t> labels) {
+  for_each_index(policy, g.points.size(), write_border_label{g, eps2, sorted_core, labels});
 }
 
 /// The per-segment summary outputs (see dbscan_result).
 struct dbscan_summary_views {
   view<std::int32_t> cluster_count, kept_cluster, kept_points, cluster_points;
   view<std::uint8_t> dropped;
+};
+
+/// Adds labelled point i to its cluster's size (clusters numbered across segments).
+struct count_cluster_point {
+  view<const std::int32_t> labels, cluster_offset;
+  view<const std::uint32_t> seg;
+  view<std::int32_t> sizes;
+  DISC_HD void operator()(std::size_t i) const {
+    if (labels[i] >= 0) atomic_fetch_add(sizes[cluster_offset[seg[i]] + labels[i]], 1);
+  }
+};
+
+/// Writes cluster c's segment, and its size above the complement of its local id: the maximum per
+/// segment is the largest cluster, ties to the smaller id.
+struct write_cluster_key {
+  view<const std::int32_t> cluster_offset, sizes;
+  view<std::uint32_t> cs;
+  view<std::uint64_t> pk;
+  DISC_HD void operator()(std::size_t c) const {
+    const std::uint32_t s = segment_of(cluster_offset, static_cast<std::int64_t>(c));
+    cs[c] = s;
+    const auto local = static_cast<std::uint32_t>(c - cluster_offset[s]);
+    pk[c] = (std::uint64_t(sizes[c]) << 32) | (0xFFFFFFFFu - local);
+  }
+};
+
+/// Unpacks run r's best key into its segment's kept cluster and point count.
+struct write_kept_cluster {
+  view<const std::uint32_t> rs;
+  view<const std::uint64_t> rb;
+  dbscan_summary_views out;
+  DISC_HD void operator()(std::size_t r) const {
+    out.kept_cluster[rs[r]] = static_cast<std::int32_t>(0xFFFFFFFFu - std::uint32_t(rb[r]));
+    out.kept_points[rs[r]] = static_cast<std::int32_t>(rb[r] >> 32);
+  }
+};
+
+/// Writes segment s's cluster count and whether it is dropped.
+struct write_segment_summary {
+  view<const std::int32_t> cluster_offset;
+  view<const std::uint32_t> offsets;
+  double min_keep_fraction;
+  dbscan_summary_views out;
+  DISC_HD void operator()(std::size_t s) const {
+    out.cluster_count[s] = cluster_offset[s + 1] - cluster_offset[s];
+    const double points = double(offsets[s + 1] - offsets[s]);
+    out.dropped[s] =
+        out.kept_cluster[s] < 0 || double(out.kept_points[s]) <= min_keep_fraction * points;
+  }
 };
 
 /// Cluster sizes, then per segment the largest cluster (ties: the smaller id) and the drop rule:
@@ -120,35 +223,19 @@ void dbscan_summarise(const P& policy, view<const std::int32_t> labels,
   fill(policy, out.cluster_points, std::int32_t{0});
   fill(policy, out.kept_cluster, std::int32_t{-1});
   fill(policy, out.kept_points, std::int32_t{0});
-  auto sizes = out.cluster_points;
-  for_each_index(policy, labels.size(), [=] DISC_HD(std::size_t i) {
-    if (labels[i] >= 0) atomic_fetch_add(sizes[cluster_offset[seg[i]] + labels[i]], 1);
-  });
+  for_each_index(policy, labels.size(),
+                 count_cluster_point{labels, cluster_offset, seg, out.cluster_points});
   buffer<std::uint32_t, M> cluster_seg(policy, total);
   buffer<std::uint64_t, M> packed(policy, total);
-  auto cs = cluster_seg.view();
-  auto pk = packed.view();
-  for_each_index(policy, total, [=] DISC_HD(std::size_t c) {
-    const std::uint32_t s = segment_of(cluster_offset, static_cast<std::int64_t>(c));
-    cs[c] = s;
-    const auto local = static_cast<std::uint32_t>(c - cluster_offset[s]);
-    pk[c] = (std::uint64_t(sizes[c]) << 32) | (0xFFFFFFFFu - local);
-  });
+  for_each_index(
+      policy, total,
+      write_cluster_key{cluster_offset, out.cluster_points, cluster_seg.view(), packed.view()});
   buffer<std::uint32_t, M> run_seg(policy, total);
   buffer<std::uint64_t, M> run_best(policy, total);
   const std::size_t runs = reduce_by_key(policy, cluster_seg, packed, run_seg, run_best, maximum{});
-  auto rs = run_seg.view();
-  auto rb = run_best.view();
-  for_each_index(policy, runs, [=] DISC_HD(std::size_t r) {
-    out.kept_cluster[rs[r]] = static_cast<std::int32_t>(0xFFFFFFFFu - std::uint32_t(rb[r]));
-    out.kept_points[rs[r]] = static_cast<std::int32_t>(rb[r] >> 32);
-  });
-  for_each_index(policy, n_seg, [=] DISC_HD(std::size_t s) {
-    out.cluster_count[s] = cluster_offset[s + 1] - cluster_offset[s];
-    const double points = double(offsets[s + 1] - offsets[s]);
-    out.dropped[s] =
-        out.kept_cluster[s] < 0 || double(out.kept_points[s]) <= min_keep_fraction * points;
-  });
+  for_each_index(policy, runs, write_kept_cluster{run_seg.view(), run_best.view(), out});
+  for_each_index(policy, n_seg,
+                 write_segment_summary{cluster_offset, offsets, min_keep_fraction, out});
 }
 
 }  // namespace disc::detail

@@ -62,23 +62,28 @@ struct dbscan_census {
   }
 };
 
+/// Point i's census term: non-finite, out of the cell range, or its cell as both bounds.
+struct cell_census_of {
+  view<const vec3f> points;
+  double side;
+  DISC_HD dbscan_census operator()(std::size_t i) const {
+    dbscan_census c;
+    vec3<std::int64_t> cell{};
+    if (!is_finite(points[i])) {
+      c.first_non_finite = i;
+    } else if (!dbscan_cell(points[i], side, cell)) {
+      c.first_out_of_range = i;
+    } else {
+      c.lo = c.hi = cell;
+    }
+    return c;
+  }
+};
+
 template <class P>
 dbscan_census census_cells(const P& policy, view<const vec3f> points, double side) {
-  return transform_reduce(
-      policy, points.size(),
-      [=] DISC_HD(std::size_t i) {
-        dbscan_census c;
-        vec3<std::int64_t> cell{};
-        if (!is_finite(points[i])) {
-          c.first_non_finite = i;
-        } else if (!dbscan_cell(points[i], side, cell)) {
-          c.first_out_of_range = i;
-        } else {
-          c.lo = c.hi = cell;
-        }
-        return c;
-      },
-      dbscan_census{}, plus{});
+  return transform_reduce(policy, points.size(), cell_census_of{points, side}, dbscan_census{},
+                          plus{});
 }
 
 /// Sorted positions [begin, end) of a run of points.
@@ -149,6 +154,32 @@ struct sorted_grid {
   }
 };
 
+/// Writes kv[i] = point i's segment above its cell's code relative to lo (ny * nz cells per x),
+/// the one-key sort of sort_by_segment_and_cell.
+struct write_segment_cell_code {
+  view<const vec3f> points;
+  double side;
+  vec3<std::int64_t> lo;
+  std::uint64_t ny, nz;
+  int cell_bits;
+  view<const std::uint32_t> seg;
+  view<std::uint64_t> kv;
+  DISC_HD void operator()(std::size_t i) const {
+    const voxel_key k = dbscan_key(points[i], side);
+    const std::uint64_t code = (std::uint64_t(k.x() - lo.x) * ny + std::uint64_t(k.y() - lo.y)) * nz
+                               + std::uint64_t(k.z() - lo.z);
+    kv[i] = (cell_bits == 64 ? 0 : std::uint64_t(seg[i]) << cell_bits) | code;
+  }
+};
+
+/// Writes kv[i] = the key bits of point i's cell.
+struct write_cell_key_bits {
+  view<const vec3f> points;
+  double side;
+  view<std::uint64_t> kv;
+  DISC_HD void operator()(std::size_t i) const { kv[i] = dbscan_key(points[i], side).bits; }
+};
+
 /// Sorts the point ids by (segment, cell), stably. With one 64-bit key (segment above the
 /// cell's frame-relative code) when both fit, else two stable passes: by cell key, then by
 /// segment. Both give the same order. `seg[i]` is point i's segment.
@@ -164,26 +195,44 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
   const int cell_bits = std::bit_width(cells - 1);
   const int seg_bits = std::bit_width(std::uint64_t(n_segments) - 1);
   buffer<std::uint64_t, M> keys(policy, n);
-  auto kv = keys.view();
   if (cell_bits + seg_bits <= 64) {
-    const vec3<std::int64_t> lo = c.lo;
-    for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-      const voxel_key k = dbscan_key(points[i], side);
-      const std::uint64_t code =
-          (std::uint64_t(k.x() - lo.x) * ny + std::uint64_t(k.y() - lo.y)) * nz
-          + std::uint64_t(k.z() - lo.z);
-      kv[i] = (cell_bits == 64 ? 0 : std::uint64_t(seg[i]) << cell_bits) | code;
-    });
+    for_each_index(
+        policy, n,
+        write_segment_cell_code{points, side, c.lo, ny, nz, cell_bits, seg, keys.view()});
     sort_by_key(policy, keys, ids);
     return;
   }
-  for_each_index(policy, n,
-                 [=] DISC_HD(std::size_t i) { kv[i] = dbscan_key(points[i], side).bits; });
+  for_each_index(policy, n, write_cell_key_bits{points, side, keys.view()});
   sort_by_key(policy, keys, ids);
   buffer<std::uint32_t, M> seg_keys(policy, n);
   gather(policy, ids, seg, seg_keys);
   sort_by_key(policy, seg_keys, ids);
 }
+
+/// Writes head[j] = 1 where sorted point j starts a cell (a new segment ss or cell key sk).
+struct write_cell_head {
+  view<const std::uint32_t> ss;
+  view<const std::uint64_t> sk;
+  view<std::uint32_t> head;
+  DISC_HD void operator()(std::size_t j) const {
+    head[j] = (j == 0 || ss[j] != ss[j - 1] || sk[j] != sk[j - 1]) ? 1u : 0u;
+  }
+};
+
+/// values[j] -= 1: turns the inclusive scan of the cell heads (cell id + 1) into cell ids.
+struct decrement_at {
+  view<std::uint32_t> values;
+  DISC_HD void operator()(std::size_t j) const { values[j] -= 1; }
+};
+
+/// Writes cols[t] = column t % 9 of cell t / 9 (see grid_ref::search_column).
+struct write_cell_column {
+  grid_ref r;
+  view<point_range> cols;
+  DISC_HD void operator()(std::size_t t) const {
+    cols[t] = r.search_column(static_cast<std::uint32_t>(t / 9), static_cast<int>(t % 9));
+  }
+};
 
 /// Builds the grid of `points` (checked by census_cells) for cells of side `side`.
 template <class P, class M = memory_space_t<P>>
@@ -202,19 +251,15 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
   buffer<std::uint32_t, M> segment(policy, n);
   buffer<std::uint64_t, M> key(policy, n);
   gather(policy, g.order, seg, segment);
-  auto sp = g.points.view();
   auto sk = key.view();
   auto ss = segment.view();
-  auto head = g.cell_of.view();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t j) { sk[j] = dbscan_key(sp[j], side).bits; });
-  for_each_index(policy, n, [=] DISC_HD(std::size_t j) {
-    head[j] = (j == 0 || ss[j] != ss[j - 1] || sk[j] != sk[j - 1]) ? 1u : 0u;
-  });
+  for_each_index(policy, n, write_cell_key_bits{g.points.view(), side, sk});
+  for_each_index(policy, n, write_cell_head{ss, sk, g.cell_of.view()});
   buffer<std::uint32_t, M> starts(policy, n + 1);
   const std::size_t m = select_indices(policy, n, starts.view().first(n),
-                                       [=] DISC_HD(std::uint32_t j) { return head[j] != 0; });
+                                       is_nonzero_at<std::uint32_t>{g.cell_of.view()});
   inclusive_scan(policy, g.cell_of, g.cell_of);  // cell id + 1
-  for_each_index(policy, n, [=] DISC_HD(std::size_t j) { head[j] -= 1; });
+  for_each_index(policy, n, decrement_at{g.cell_of.view()});
   g.cell_start = buffer<std::uint32_t, M>(policy, m + 1);
   copy(policy, starts.view().first(m), g.cell_start.view().first(m));
   fill(policy, g.cell_start.view().subview(m, 1), static_cast<std::uint32_t>(n));
@@ -223,11 +268,7 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
   gather(policy, g.cell_start.view().first(m), ss, g.cell_seg);
   gather(policy, g.cell_start.view().first(m), sk, g.cell_key);
   g.columns = buffer<point_range, M>(policy, m * 9);
-  const grid_ref r = g.ref();
-  auto cols = g.columns.view();
-  for_each_index(policy, m * 9, [=] DISC_HD(std::size_t t) {
-    cols[t] = r.search_column(static_cast<std::uint32_t>(t / 9), static_cast<int>(t % 9));
-  });
+  for_each_index(policy, m * 9, write_cell_column{g.ref(), g.columns.view()});
   return g;
 }
 

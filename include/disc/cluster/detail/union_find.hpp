@@ -57,16 +57,21 @@ DISC_HD inline std::uint32_t uf_root(view<const std::uint32_t> parent, std::uint
   return x;
 }
 
+/// Writes root[i] = the root of i, reading parent only (see uf_root).
+struct write_uf_root {
+  view<const std::uint32_t> parent;
+  view<std::uint32_t> root;
+  DISC_HD void operator()(std::size_t i) const {
+    root[i] = uf_root(parent, static_cast<std::uint32_t>(i));
+  }
+};
+
 /// parent[i] = the root of i for every i, once all unions are done: roots are read without
 /// writes into a scratch array, then copied back, so no find can undo another's flattening.
 template <class P>
 void uf_flatten(const P& policy, view<std::uint32_t> parent) {
   buffer<std::uint32_t, memory_space_t<P>> root(policy, parent.size());
-  auto rv = root.view();
-  const view<const std::uint32_t> cp = parent;
-  for_each_index(policy, parent.size(), [=] DISC_HD(std::size_t i) {
-    rv[i] = uf_root(cp, static_cast<std::uint32_t>(i));
-  });
+  for_each_index(policy, parent.size(), write_uf_root{parent, root.view()});
   copy(policy, root, parent);
 }
 

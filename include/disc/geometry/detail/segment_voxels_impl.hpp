@@ -40,54 +40,79 @@ struct segment_point_source {
   }
 };
 
+/// Point i's census term: nothing for a dropped point, else its voxel status and key.
+struct kept_point_census {
+  segment_point_source src;
+  DISC_HD point_census operator()(std::size_t i) const {
+    point_census c;
+    if (!src.keep.empty() && src.keep[i] == 0) return c;
+    voxel_key k;
+    const voxel_status st = voxel_of(src.points[i], src.voxel_size, k);
+    c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
+    c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
+    if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
+    return c;
+  }
+};
+
 /// Census of the kept points only (non-finite, out of range, voxel bounds).
 template <class P>
 point_census kept_census(const P& policy, const segment_point_source& src) {
-  return transform_reduce(
-      policy, src.points.size(),
-      [=] DISC_HD(std::size_t i) {
-        point_census c;
-        if (!src.keep.empty() && src.keep[i] == 0) return c;
-        voxel_key k;
-        const voxel_status st = voxel_of(src.points[i], src.voxel_size, k);
-        c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
-        c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
-        if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
-        return c;
-      },
-      point_census{}, plus{});
+  return transform_reduce(policy, src.points.size(), kept_point_census{src}, point_census{},
+                          plus{});
 }
+
+/// Whether point i is kept and has a voxel.
+struct is_kept_point {
+  segment_point_source src;
+  DISC_HD bool operator()(std::uint32_t i) const {
+    voxel_key k;
+    return src.kept(i, k);
+  }
+};
+
+/// Writes kv[j] = sorted point iv[j]'s segment (high 32 bits) and frame-relative voxel code.
+struct write_segment_voxel_code {
+  segment_point_source src;
+  view<const std::uint32_t> iv;
+  view<std::uint64_t> kv;
+  frame_key_code code;
+  DISC_HD void operator()(std::size_t j) const {
+    voxel_key k;
+    voxel_of(src.points[iv[j]], src.voxel_size, k);
+    kv[j] = (std::uint64_t{src.segment[iv[j]]} << 32) | code.encode(k);
+  }
+};
+
+/// Writes kv[j] = the voxel key bits of point iv[j].
+struct write_voxel_bits {
+  segment_point_source src;
+  view<const std::uint32_t> iv;
+  view<std::uint64_t> kv;
+  DISC_HD void operator()(std::size_t j) const {
+    voxel_key k;
+    voxel_of(src.points[iv[j]], src.voxel_size, k);
+    kv[j] = k.bits;
+  }
+};
 
 /// The ids of the kept points in (segment, voxel key) order, stable in point order.
 template <class P, class M = memory_space_t<P>>
 buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_point_source& src,
                                              const point_census& c) {
   buffer<std::uint32_t, M> ids(policy, src.points.size());
-  const std::size_t m =
-      select_indices(policy, src.points.size(), ids, [=] DISC_HD(std::uint32_t i) {
-        voxel_key k;
-        return src.kept(i, k);
-      });
+  const std::size_t m = select_indices(policy, src.points.size(), ids, is_kept_point{src});
   ids.resize(policy, m);
-  auto iv = ids.view();
   buffer<std::uint64_t, M> keys(policy, m);
-  auto kv = keys.view();
   if (frame_key_code::fits(c.lo, c.hi)) {
-    const frame_key_code code{c.lo, std::uint32_t(c.hi.y - c.lo.y + 1),
-                              std::uint32_t(c.hi.z - c.lo.z + 1)};
-    for_each_index(policy, m, [=] DISC_HD(std::size_t j) {
-      voxel_key k;
-      voxel_of(src.points[iv[j]], src.voxel_size, k);
-      kv[j] = (std::uint64_t{src.segment[iv[j]]} << 32) | code.encode(k);
-    });
+    for_each_index(policy, m,
+                   write_segment_voxel_code{src, ids.view(), keys.view(),
+                                            frame_key_code{c.lo, std::uint32_t(c.hi.y - c.lo.y + 1),
+                                                           std::uint32_t(c.hi.z - c.lo.z + 1)}});
     sort_by_key(policy, keys, ids);
     return ids;
   }
-  for_each_index(policy, m, [=] DISC_HD(std::size_t j) {
-    voxel_key k;
-    voxel_of(src.points[iv[j]], src.voxel_size, k);
-    kv[j] = k.bits;
-  });
+  for_each_index(policy, m, write_voxel_bits{src, ids.view(), keys.view()});
   sort_by_key(policy, keys, ids);
   buffer<std::uint32_t, M> seg(policy, m);
   gather(policy, ids, src.segment, seg);
@@ -95,26 +120,79 @@ buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_poin
   return ids;
 }
 
-/// Per sorted point j: its voxel, 1 where a new (segment, voxel) run starts, and its
-/// contribution.
-template <class P>
-void segment_voxel_heads(const P& policy, const segment_point_source& src,
-                         view<const std::uint32_t> ids, vec3f camera_centre, view<voxel_key> keys,
-                         view<std::uint32_t> head, view<segment_voxel_sum> sums) {
-  for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t j) {
+/// Writes keys[j] = the voxel of sorted point ids[j].
+struct write_point_voxel {
+  segment_point_source src;
+  view<const std::uint32_t> ids;
+  view<voxel_key> keys;
+  DISC_HD void operator()(std::size_t j) const {
     voxel_key k;
     voxel_of(src.points[ids[j]], src.voxel_size, k);
     keys[j] = k;
-  });
-  for_each_index(policy, ids.size(), [=] DISC_HD(std::size_t j) {
+  }
+};
+
+/// Writes head[j] (1 where sorted point j starts a (segment, voxel) run) and its contribution.
+struct write_run_head_and_sum {
+  segment_point_source src;
+  view<const std::uint32_t> ids;
+  view<voxel_key> keys;
+  view<std::uint32_t> head;
+  view<segment_voxel_sum> sums;
+  vec3f camera_centre;
+  DISC_HD void operator()(std::size_t j) const {
     const std::uint32_t i = ids[j];
     const voxel_key k = keys[j];
     head[j] = (j == 0 || keys[j - 1] != k || src.segment[ids[j - 1]] != src.segment[i]) ? 1u : 0u;
     const vec3f p = src.points[i];
     sums[j] = {p - k.corner(src.voxel_size), src.normals.empty() ? vec3f{0, 0, 0} : src.normals[i],
                normalized_or_zero(p - camera_centre), 1u};
-  });
+  }
+};
+
+/// Per sorted point j: its voxel, 1 where a new (segment, voxel) run starts, and its
+/// contribution.
+template <class P>
+void segment_voxel_heads(const P& policy, const segment_point_source& src,
+                         view<const std::uint32_t> ids, vec3f camera_centre, view<voxel_key> keys,
+                         view<std::uint32_t> head, view<segment_voxel_sum> sums) {
+  for_each_index(policy, ids.size(), write_point_voxel{src, ids, keys});
+  for_each_index(policy, ids.size(),
+                 write_run_head_and_sum{src, ids, keys, head, sums, camera_centre});
 }
+
+/// Writes fv[run] = j where sorted point j starts a run (rv holds run id + 1 per point).
+struct write_run_first {
+  view<const std::uint32_t> rv;
+  view<std::uint32_t> fv;
+  DISC_HD void operator()(std::size_t j) const {
+    if (j == 0 || rv[j] != rv[j - 1]) fv[rv[j] - 1] = static_cast<std::uint32_t>(j);
+  }
+};
+
+/// Writes voxel r's outputs (key, count, centroid, normal, view direction, segment) from the
+/// run's sums and its first point fv[r].
+struct write_segment_voxel {
+  segment_point_source src;
+  view<const std::uint32_t> iv, fv;
+  view<const voxel_key> pk;
+  view<const segment_voxel_sum> sv;
+  view<voxel_key> kv;
+  view<std::uint32_t> cv;
+  view<vec3f> gv, nv, dv;
+  view<std::uint32_t> segv;
+  DISC_HD void operator()(std::size_t r) const {
+    const std::uint32_t i = iv[fv[r]];
+    const voxel_key k = pk[fv[r]];
+    const segment_voxel_sum s = sv[r];
+    kv[r] = k;
+    cv[r] = s.count;
+    gv[r] = k.corner(src.voxel_size) + s.offset * (1.0f / static_cast<float>(s.count));
+    nv[r] = normalized_or_zero(s.normal);
+    dv[r] = normalized_or_zero(s.view_dir);
+    segv[r] = src.segment[i];
+  }
+};
 
 /// Reduces the sorted points' runs into the voxels of `out` (keys, counts, centroids, normals,
 /// view directions) and the per-segment offsets.
@@ -134,36 +212,17 @@ void finish_segment_voxels(const P& policy, const segment_point_source& src,
   buffer<segment_voxel_sum, M> sums(policy, m);
   const std::size_t u = reduce_by_key(policy, run, contrib, run_ids, sums, plus{});
   buffer<std::uint32_t, M> first(policy, u), voxel_segment(policy, u);
-  auto rv = run.view();
-  auto fv = first.view();
-  for_each_index(policy, m, [=] DISC_HD(std::size_t j) {
-    if (j == 0 || rv[j] != rv[j - 1]) fv[rv[j] - 1] = static_cast<std::uint32_t>(j);
-  });
+  for_each_index(policy, m, write_run_first{run.view(), first.view()});
   out.keys = buffer<voxel_key, M>(policy, u);
   out.counts = buffer<std::uint32_t, M>(policy, u);
   out.centroids = buffer<vec3f, M>(policy, u);
   out.normals = buffer<vec3f, M>(policy, u);
   out.view_dirs = buffer<vec3f, M>(policy, u);
-  auto iv = ids.view();
-  auto sv = sums.view();
-  auto kv = out.keys.view();
-  auto cv = out.counts.view();
-  auto gv = out.centroids.view();
-  auto nv = out.normals.view();
-  auto dv = out.view_dirs.view();
-  auto segv = voxel_segment.view();
-  auto pk = point_keys.view();
-  for_each_index(policy, u, [=] DISC_HD(std::size_t r) {
-    const std::uint32_t i = iv[fv[r]];
-    const voxel_key k = pk[fv[r]];
-    const segment_voxel_sum s = sv[r];
-    kv[r] = k;
-    cv[r] = s.count;
-    gv[r] = k.corner(src.voxel_size) + s.offset * (1.0f / static_cast<float>(s.count));
-    nv[r] = normalized_or_zero(s.normal);
-    dv[r] = normalized_or_zero(s.view_dir);
-    segv[r] = src.segment[i];
-  });
+  for_each_index(
+      policy, u,
+      write_segment_voxel{src, ids.view(), first.view(), point_keys.view(), sums.view(),
+                          out.keys.view(), out.counts.view(), out.centroids.view(),
+                          out.normals.view(), out.view_dirs.view(), voxel_segment.view()});
   out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{out.segment_count} + 1);
   buffer<std::uint32_t, M> queries(policy, std::size_t{out.segment_count} + 1);
   sequence(policy, queries, 0u);

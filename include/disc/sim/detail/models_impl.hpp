@@ -73,6 +73,12 @@ simulated_models<M>::simulated_models(const P& policy, const scene& s, const mod
 }
 
 namespace detail {
+/// Whether instance id `id` lies above the scene's ids 1 .. instances.
+struct is_above_instances {
+  std::uint32_t instances;
+  DISC_HD bool operator()(std::uint32_t id) const { return id > instances; }
+};
+
 template <execution_policy P>
 void check_frame(const P& policy, view<const std::uint32_t> instance, int width, int height,
                  std::uint32_t instances, const char* where) {
@@ -82,8 +88,7 @@ void check_frame(const P& policy, view<const std::uint32_t> instance, int width,
           "instance has " + std::to_string(instance.size()) + " values but the image has "
               + std::to_string(n) + " pixels");
   disc::detail::require_accessible(policy, instance, where, "instance");
-  const std::size_t bad =
-      count_if(policy, instance, [=] DISC_HD(std::uint32_t id) { return id > instances; });
+  const std::size_t bad = count_if(policy, instance, is_above_instances{instances});
   require(bad == 0, where,
           std::to_string(bad) + " pixels hold instance ids above the scene's "
               + std::to_string(instances));
@@ -114,6 +119,43 @@ struct slot_assignment {
   buffer<std::uint32_t, M> slots, area;
 };
 
+/// Pass 1 of the segmenter for pixel i (see gather_stats).
+struct gather_pixel_stats {
+  const std::uint32_t* inst;
+  int width, height;
+  instance_stats* st;
+  std::uint64_t seed, frame;
+  DISC_HD void operator()(std::size_t i) const {
+    gather_stats(inst, i, width, height, st, seed, frame);
+  }
+};
+
+/// Pass 2 for instance a: its decision from its statistics (see decide).
+struct decide_instance {
+  instance_decision* dec;
+  const instance_stats* st;
+  const std::uint32_t* cls;
+  segment_params p;
+  DISC_HD void operator()(std::size_t a) const {
+    dec[a] = decide(static_cast<std::uint32_t>(a), st, cls, p);
+  }
+};
+
+/// Pass 3 for pixel i: its slot (see slot_of), counted in the slot's area.
+struct assign_pixel_slot {
+  const std::uint32_t* inst;
+  int width;
+  const instance_stats* st;
+  const instance_decision* dec;
+  std::uint32_t* sl;
+  std::uint32_t* ar;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t s = slot_of(inst, i, width, st, dec);
+    sl[i] = s;
+    if (s != no_slot) atomic_fetch_add(ar[s], 1u);
+  }
+};
+
 template <execution_policy P>
 slot_assignment<memory_space_t<P>> assign_slots(const P& policy, const std::uint32_t* inst,
                                                 int width, int height, std::size_t instances,
@@ -126,24 +168,61 @@ slot_assignment<memory_space_t<P>> assign_slots(const P& policy, const std::uint
                        buffer<std::uint32_t, M>(policy, instances * slots_per_instance)};
   fill(policy, r.stats, instance_stats{});
   fill(policy, r.area, 0u);
-  instance_stats* st = r.stats.data();
-  instance_decision* dec = r.decisions.data();
-  std::uint32_t* sl = r.slots.data();
-  std::uint32_t* ar = r.area.data();
-  const std::uint64_t seed = p.seed, frame = p.frame;
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    gather_stats(inst, i, width, height, st, seed, frame);
-  });
-  for_each_index(policy, instances, [=] DISC_HD(std::size_t a) {
-    dec[a] = decide(static_cast<std::uint32_t>(a), st, cls, p);
-  });
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    const std::uint32_t s = slot_of(inst, i, width, st, dec);
-    sl[i] = s;
-    if (s != no_slot) atomic_fetch_add(ar[s], 1u);
-  });
+  for_each_index(policy, n,
+                 gather_pixel_stats{inst, width, height, r.stats.data(), p.seed, p.frame});
+  for_each_index(policy, instances, decide_instance{r.decisions.data(), r.stats.data(), cls, p});
+  for_each_index(policy, n,
+                 assign_pixel_slot{inst, width, r.stats.data(), r.decisions.data(), r.slots.data(),
+                                   r.area.data()});
   return r;
 }
+
+/// Writes kp[s] = 1 where slot s has at least min_area pixels (it becomes a mask).
+struct keep_large_slot {
+  const std::uint32_t* ar;
+  std::uint32_t min_area;
+  std::uint32_t* kp;
+  DISC_HD void operator()(std::size_t s) const { kp[s] = ar[s] >= min_area ? 1u : 0u; }
+};
+
+/// Writes the confidence, source instance and morphology mode of kept slot s's mask ix[s].
+struct write_mask_attributes {
+  const std::uint32_t *kp, *ix, *ar;
+  const instance_decision* dec;
+  segment_params p;
+  float* conf;
+  std::uint32_t* src;
+  std::uint8_t* md;
+  DISC_HD void operator()(std::size_t s) const {
+    if (kp[s] == 0) return;
+    const std::uint32_t m = ix[s], a = static_cast<std::uint32_t>(s / slots_per_instance);
+    conf[m] = slot_confidence(static_cast<std::uint32_t>(s), ar[s], dec[a].parts > 1, p);
+    src[m] = a;
+    md[m] = static_cast<std::uint8_t>(morph_mode(static_cast<std::uint32_t>(s), p));
+  }
+};
+
+/// Writes pr[i] = pixel i's label before morphology: its slot's mask + 1, or 0.
+struct write_pre_label {
+  const std::uint32_t *sl, *kp, *ix;
+  std::int32_t* pr;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t s = sl[i];
+    pr[i] = s != no_slot && kp[s] != 0 ? static_cast<std::int32_t>(ix[s] + 1) : 0;
+  }
+};
+
+/// Writes lb[i] = pixel i's label after its mask's morphology (none for radius 0).
+struct write_morphed_label {
+  std::int32_t* lb;
+  int radius;
+  const std::int32_t* pr;
+  int width, height;
+  const std::uint8_t* md;
+  DISC_HD void operator()(std::size_t i) const {
+    lb[i] = radius > 0 ? morph_pixel(pr, i, width, height, md, radius) : pr[i];
+  }
+};
 
 }  // namespace detail
 
@@ -160,11 +239,7 @@ simulated_masks<M> simulated_models<M>::segment(const P& policy, view<const std:
   const auto sa = assign_slots(policy, instance.data(), width, height, ni, class_of_.data(), p);
   // Slots with enough pixels become masks, numbered in slot order (instance, then part).
   buffer<std::uint32_t, M> keep(policy, ns), index(policy, ns);
-  const std::uint32_t* ar = sa.area.data();
-  const instance_decision* dec = sa.decisions.data();
-  std::uint32_t* kp = keep.data();
-  const std::uint32_t min_area = p.min_area;
-  for_each_index(policy, ns, [=] DISC_HD(std::size_t s) { kp[s] = ar[s] >= min_area ? 1u : 0u; });
+  for_each_index(policy, ns, keep_large_slot{sa.area.data(), p.min_area, keep.data()});
   exclusive_scan(policy, keep, index, 0u);
   simulated_masks<M> out;
   out.count = reduce(policy, keep, 0u);
@@ -174,32 +249,62 @@ simulated_masks<M> simulated_models<M>::segment(const P& policy, view<const std:
   out.source_instance = buffer<std::uint32_t, M>(policy, out.count);
   buffer<std::uint8_t, M> mode(policy, out.count);
   buffer<std::int32_t, M> pre(policy, n);
-  const std::uint32_t* ix = index.data();
-  float* conf = out.confidence.data();
-  std::uint32_t* src = out.source_instance.data();
-  std::uint8_t* md = mode.data();
-  for_each_index(policy, ns, [=] DISC_HD(std::size_t s) {
-    if (kp[s] == 0) return;
-    const std::uint32_t m = ix[s], a = static_cast<std::uint32_t>(s / slots_per_instance);
-    conf[m] = slot_confidence(static_cast<std::uint32_t>(s), ar[s], dec[a].parts > 1, p);
-    src[m] = a;
-    md[m] = static_cast<std::uint8_t>(morph_mode(static_cast<std::uint32_t>(s), p));
-  });
-  const std::uint32_t* sl = sa.slots.data();
-  std::int32_t* pr = pre.data();
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    const std::uint32_t s = sl[i];
-    pr[i] = s != no_slot && kp[s] != 0 ? static_cast<std::int32_t>(ix[s] + 1) : 0;
-  });
-  std::int32_t* lb = out.labels.data();
-  const int radius = p.morph_radius;
-  for_each_index(policy, n, [=] DISC_HD(std::size_t i) {
-    lb[i] = radius > 0 ? morph_pixel(pr, i, width, height, md, radius) : pr[i];
-  });
+  for_each_index(
+      policy, ns,
+      write_mask_attributes{keep.data(), index.data(), sa.area.data(), sa.decisions.data(), p,
+                            out.confidence.data(), out.source_instance.data(), mode.data()});
+  for_each_index(policy, n,
+                 write_pre_label{sa.slots.data(), keep.data(), index.data(), pre.data()});
+  for_each_index(policy, n,
+                 write_morphed_label{out.labels.data(), p.morph_radius, pre.data(), width, height,
+                                     mode.data()});
   return out;
 }
 
 namespace detail {
+/// Writes mx[q] = patch q's instance weights (see patch_weights).
+struct write_patch_weights {
+  patch_mix* mx;
+  const std::uint32_t* inst;
+  mix_params mp;
+  DISC_HD void operator()(std::size_t q) const { mx[q] = patch_weights(q, inst, mp); }
+};
+
+/// Writes out[e] = channel e % channels of patch e / channels before normalisation.
+struct write_mixed_value {
+  float* out;
+  std::uint32_t channels;
+  const patch_mix* mx;
+  const float* table;
+  mix_params mp;
+  DISC_HD void operator()(std::size_t e) const {
+    const std::size_t q = e / channels;
+    out[e] = mixed_value(mx[q], q, static_cast<std::uint32_t>(e % channels), table, mp);
+  }
+};
+
+/// Normalises row q (channels values) of `values`: a patch's features, or the global embedding
+/// as the only row.
+struct normalise_row {
+  float* values;
+  std::uint32_t channels;
+  DISC_HD void operator()(std::size_t q) const { normalise(values + q * channels, channels); }
+};
+
+/// Writes glob[c] = the sum of channel c over the patches' features, in patch order.
+struct sum_patch_channel {
+  float* glob;
+  const float* out;
+  std::size_t patches;
+  std::uint32_t channels;
+  DISC_HD void operator()(std::size_t c) const {
+    float s = 0;
+    for (std::size_t q = 0; q < patches; ++q)
+      s = add_rn(s, out[q * channels + c]);
+    glob[c] = s;
+  }
+};
+
 template <execution_policy P>
 simulated_grid<memory_space_t<P>> mix_grid(const P& policy, view<const std::uint32_t> instance,
                                            int width, int height, std::uint32_t instances,
@@ -221,26 +326,15 @@ simulated_grid<memory_space_t<P>> mix_grid(const P& policy, view<const std::uint
   // Weights per patch, values per (patch, channel), then normalisation per patch: every
   // kernel has enough threads to fill a GPU.
   buffer<patch_mix, M> mixes(policy, patches);
-  const std::uint32_t* inst = instance.data();
-  patch_mix* mx = mixes.data();
-  float* out = g.features.data();
-  for_each_index(policy, patches,
-                 [=] DISC_HD(std::size_t q) { mx[q] = patch_weights(q, inst, mp); });
-  for_each_index(policy, patches * channels, [=] DISC_HD(std::size_t e) {
-    const std::size_t q = e / channels;
-    out[e] = mixed_value(mx[q], q, static_cast<std::uint32_t>(e % channels), table, mp);
-  });
-  for_each_index(policy, patches,
-                 [=] DISC_HD(std::size_t q) { normalise(out + q * channels, channels); });
+  for_each_index(policy, patches, write_patch_weights{mixes.data(), instance.data(), mp});
+  for_each_index(policy, patches * channels,
+                 write_mixed_value{g.features.data(), channels, mixes.data(), table, mp});
+  for_each_index(policy, patches, normalise_row{g.features.data(), channels});
   // The global embedding: the normalised sum of the patch features.
-  float* glob = g.global_embedding.data();
-  for_each_index(policy, channels, [=] DISC_HD(std::size_t c) {
-    float s = 0;
-    for (std::size_t q = 0; q < patches; ++q)
-      s = add_rn(s, out[q * channels + c]);
-    glob[c] = s;
-  });
-  for_each_index(policy, 1, [=] DISC_HD(std::size_t) { normalise(glob, channels); });
+  for_each_index(
+      policy, channels,
+      sum_patch_channel{g.global_embedding.data(), g.features.data(), patches, channels});
+  for_each_index(policy, 1, normalise_row{g.global_embedding.data(), channels});
   return g;
 }
 }  // namespace detail

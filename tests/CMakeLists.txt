@@ -106,3 +106,9 @@ if(DISC_BUILD_EXAMPLES)
   endif()
   set_tests_properties(tools_inference_fake PROPERTIES LABELS host)
 endif()
+
+# The library holds no extended __host__ __device__ lambdas (tests/support/no_hd_lambdas.cmake).
+add_test(NAME no_hd_lambdas
+         COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/include -P
+                 ${CMAKE_CURRENT_SOURCE_DIR}/support/no_hd_lambdas.cmake)
+set_tests_properties(no_hd_lambdas PROPERTIES LABELS host)

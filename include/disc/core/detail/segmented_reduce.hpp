@@ -1,6 +1,8 @@
 // Segmented reductions: one value per CSR segment (or per row of a dense matrix) from all of the
 // machine's threads. The per-segment loops they replace ran one thread per segment, which on a
-// GPU leaves a frame's 50 masks on 50 threads that each walk thousands of elements.
+// GPU leaves a frame's 50 masks on 50 threads that each walk thousands of elements. On the host,
+// where a thread per segment is the cache-friendly order and Thrust's generic reduce_by_key makes
+// several passes with temporaries, the segments are reduced one per loop iteration instead.
 #pragma once
 
 #include <disc/core/algorithm.hpp>
@@ -33,6 +35,42 @@ struct row_of_element {
   }
 };
 
+/// out[s] = the op-reduction of f(i) over [begin(s), end(s)), or `empty`: one segment per
+/// iteration, the host's form of the reductions below.
+template <class Bounds, class F, class T, class Op>
+struct reduce_each_segment {
+  Bounds bounds;
+  F f;
+  view<T> out;
+  T empty;
+  Op op;
+  DISC_HD void operator()(std::size_t s) const {
+    const std::size_t b = bounds.begin(s), e = bounds.end(s);
+    if (b == e) {
+      out[s] = empty;
+      return;
+    }
+    T acc = f(b);
+    for (std::size_t i = b + 1; i < e; ++i)
+      acc = op(acc, f(i));
+    out[s] = acc;
+  }
+};
+
+/// Segment s of CSR offsets.
+struct csr_bounds {
+  view<const std::uint32_t> offsets;
+  DISC_HD std::size_t begin(std::size_t s) const { return offsets[s]; }
+  DISC_HD std::size_t end(std::size_t s) const { return offsets[s + 1]; }
+};
+
+/// Row s of a row-major matrix with `cols` columns.
+struct row_bounds {
+  std::size_t cols;
+  DISC_HD std::size_t begin(std::size_t s) const { return s * cols; }
+  DISC_HD std::size_t end(std::size_t s) const { return (s + 1) * cols; }
+};
+
 /// Reduces f(i) over the runs of equal key(i) for i in [0, n); writes each run's key and value
 /// and returns the number of runs. Blocks for the count.
 template <class P, class Key, class F, class T, class Op>
@@ -55,15 +93,21 @@ std::size_t reduce_runs(const P& policy, std::size_t n, Key key, F f, Op op,
 template <class P, class F, class T, class Op = plus>
 void reduce_segments(const P& policy, view<const std::uint32_t> offsets, std::size_t total, F f,
                      view<T> out, T empty = T{}, Op op = {}) {
-  using M = memory_space_t<P>;
-  fill(policy, out, empty);
-  if (total == 0 || out.empty()) return;
-  const std::size_t most = total < out.size() ? total : out.size();
-  buffer<std::uint32_t, M> keys(policy, most);
-  buffer<T, M> values(policy, most);
-  const std::size_t runs =
-      reduce_runs(policy, total, segment_of_element{offsets}, f, op, keys.view(), values.view());
-  scatter(policy, values.view().first(runs), keys.view().first(runs), out);
+  if constexpr (!is_cuda_policy_v<P>) {
+    static_cast<void>(total);
+    for_each_index(policy, out.size(),
+                   reduce_each_segment<csr_bounds, F, T, Op>{{offsets}, f, out, empty, op});
+  } else {
+    using M = memory_space_t<P>;
+    fill(policy, out, empty);
+    if (total == 0 || out.empty()) return;
+    const std::size_t most = total < out.size() ? total : out.size();
+    buffer<std::uint32_t, M> keys(policy, most);
+    buffer<T, M> values(policy, most);
+    const std::size_t runs =
+        reduce_runs(policy, total, segment_of_element{offsets}, f, op, keys.view(), values.view());
+    scatter(policy, values.view().first(runs), keys.view().first(runs), out);
+  }
 }
 
 /// out[r] = the op-reduction of f(r * cols + c) over c in [0, cols), for the out.size() rows of
@@ -74,8 +118,13 @@ void reduce_rows(const P& policy, std::size_t cols, F f, view<T> out, T empty = 
     fill(policy, out, empty);
     return;
   }
-  buffer<std::uint32_t, memory_space_t<P>> keys(policy, out.size());
-  reduce_runs(policy, out.size() * cols, row_of_element{cols}, f, op, keys.view(), out);
+  if constexpr (!is_cuda_policy_v<P>) {
+    for_each_index(policy, out.size(),
+                   reduce_each_segment<row_bounds, F, T, Op>{{cols}, f, out, empty, op});
+  } else {
+    buffer<std::uint32_t, memory_space_t<P>> keys(policy, out.size());
+    reduce_runs(policy, out.size() * cols, row_of_element{cols}, f, op, keys.view(), out);
+  }
 }
 
 }  // namespace disc::detail

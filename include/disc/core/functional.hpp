@@ -68,4 +68,11 @@ struct is_nonzero_at {
   DISC_HD bool operator()(std::uint32_t i) const { return values[i] != 0; }
 };
 
+/// Whether sorted position i starts a run of equal values (the first, or unlike the one before).
+template <class T>
+struct is_run_head {
+  view<const T> values;
+  DISC_HD bool operator()(std::uint32_t i) const { return i == 0 || values[i] != values[i - 1]; }
+};
+
 }  // namespace disc

@@ -7,7 +7,7 @@
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
 #include <disc/core/detail/sorted_search.hpp>
-#include <disc/map/detail/common_ops.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -206,7 +206,7 @@ instance_adjacency<M> count_edges(const P& policy, const buffer<std::uint64_t, M
   auto kv = keys.view();
   auto tv = tags.view();
   buffer<std::uint32_t, M> run_start(policy, total + 1);
-  const std::size_t runs = select_indices(policy, total, run_start, is_run_head{kv});
+  const std::size_t runs = select_indices(policy, total, run_start, is_run_head<std::uint64_t>{kv});
   fill(policy, run_start.view().subview(runs, 1), static_cast<std::uint32_t>(total));
   const view<const std::uint32_t> rs = run_start.view();
   // Per run with p plain and d dilated entries: p(p-1)/2 shared pairs and p*d contact pairs.

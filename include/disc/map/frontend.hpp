@@ -9,11 +9,11 @@
 #pragma once
 
 #include <disc/cluster/dbscan.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/geometry/backproject.hpp>
 #include <disc/geometry/mask_filter.hpp>
 #include <disc/geometry/normals.hpp>
 #include <disc/geometry/segment_voxels.hpp>
-#include <disc/map/detail/common_ops.hpp>
 
 #include <cstdint>
 
@@ -71,7 +71,7 @@ std::size_t compact_segment_voxels(const P& policy, segment_voxels<M>& v,
                                    view<const std::uint8_t> keep) {
   const std::size_t n = v.size();
   buffer<std::uint32_t, M> ids(policy, n);
-  const std::size_t m = select_indices(policy, n, ids, is_nonzero<std::uint8_t>{keep});
+  const std::size_t m = select_indices(policy, n, ids, is_nonzero_at<std::uint8_t>{keep});
   ids.resize(policy, m);
   buffer<std::uint32_t, M> seg(policy, n), kept_seg(policy, m);
   expand_segments(policy, v.offsets.view(), seg.view());

@@ -9,9 +9,9 @@
 #pragma once
 
 #include <disc/core.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/map/adjacency.hpp>
 #include <disc/map/detail/box_index.hpp>
-#include <disc/map/detail/common_ops.hpp>
 #include <disc/map/detail/region.hpp>
 #include <disc/map/instance_map.hpp>
 
@@ -86,7 +86,7 @@ buffer<std::uint32_t, M> take_marks(const P& policy, buffer<std::uint32_t, M>& m
                                     std::size_t instances) {
   auto mv = marks.view();
   buffer<std::uint32_t, M> ids(policy, instances);
-  ids.resize(policy, select_indices(policy, instances, ids, is_nonzero<std::uint32_t>{mv}));
+  ids.resize(policy, select_indices(policy, instances, ids, is_nonzero_at<std::uint32_t>{mv}));
   fill(policy, marks, 0u);
   return ids;
 }

@@ -5,8 +5,8 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/hash/hash_map.hpp>
-#include <disc/map/detail/common_ops.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -62,7 +62,7 @@ void build_voxel_index(const P& policy, const instance_map<M>& map, buffer<voxel
                                  voxel_owner_entry{rec, heap, iv, kv, ov});
   sort_by_key(policy, keys, owners);  // stable: owners ascending within a voxel
   buffer<std::uint32_t, M> heads(policy, total + 1);
-  const std::size_t u = select_indices(policy, total, heads, is_run_head{kv});
+  const std::size_t u = select_indices(policy, total, heads, is_run_head<std::uint64_t>{kv});
   heads.resize(policy, u + 1);
   fill(policy, heads.view().subview(u, 1), static_cast<std::uint32_t>(total));
   start = std::move(heads);

@@ -9,6 +9,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/features/fusion.hpp>
 #include <disc/features/half.hpp>
@@ -67,12 +68,6 @@ struct target_segments {
   std::size_t segments = 0;
 };
 
-/// Whether sorted position i starts a segment: the first, or a target unlike the one before.
-struct is_segment_start {
-  view<const std::uint32_t> t;
-  DISC_HD bool operator()(std::uint32_t i) const { return i == 0 || t[i] != t[i - 1]; }
-};
-
 template <execution_policy P>
 target_segments<memory_space_t<P>> segment_by_target(const P& policy,
                                                      view<const std::uint32_t> targets) {
@@ -85,7 +80,7 @@ target_segments<memory_space_t<P>> segment_by_target(const P& policy,
   sequence(policy, s.order);
   sort_by_key(policy, s.target, s.order);
   auto t = view<const std::uint32_t>(s.target.view());
-  s.segments = select_indices(policy, t.size(), s.start, is_segment_start{t});
+  s.segments = select_indices(policy, t.size(), s.start, is_run_head<std::uint32_t>{t});
   return s;
 }
 

@@ -7,7 +7,7 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
-#include <disc/map/detail/common_ops.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -124,7 +124,7 @@ node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& 
   const std::size_t items = keys.size();
   auto kv = keys.view();
   buffer<std::uint32_t, M> run_start(policy, items + 1);
-  const std::size_t runs = select_indices(policy, items, run_start, is_run_head{kv});
+  const std::size_t runs = select_indices(policy, items, run_start, is_run_head<std::uint64_t>{kv});
   fill(policy, run_start.view().subview(runs, 1), static_cast<std::uint32_t>(items));
   auto rs = run_start.view();
   auto ov = owners.view();

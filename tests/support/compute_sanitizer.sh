@@ -9,12 +9,12 @@
 # BUILD_DIR/tests. The cases run are those whose name or tag says cuda (Catch2 spec
 # "*cuda*,[cuda]"), or CASE_FILTER. Environment: JOBS (parallel processes, default 2: more
 # processes than that slow each other down past their limits), CASE_TIMEOUT (seconds per case,
-# default 300), LOG_DIR (default BUILD_DIR/sanitizer-TOOL), SKIP_DONE=1 to skip cases whose log
-# already holds a summary (resuming on a warm machine).
+# default 300), LOG_DIR (default BUILD_DIR/sanitizer-TOOL), SKIP_DONE=1 to skip the cases an
+# earlier run found clean (resuming on a warm machine; failed cases run again).
 # Prints one line per case and a total; exits non-zero when any case failed, timed out or
 # reported an error.
 set -u -o pipefail
-[ $# -ge 2 ] || { sed -n 5,14p "$0"; exit 2; }
+[ $# -ge 2 ] || { sed -n 2,15p "$0"; exit 2; }
 build=$1 tool=$2
 shift 2
 modules=() filter='*cuda*,[cuda]'
@@ -35,7 +35,7 @@ mkdir -p "$LOG_DIR"
 run_case() {
   local bin=$1 name=$2 module=$3
   local log="$LOG_DIR/$module-$(printf '%s' "$name" | md5sum | cut -c1-12).log"
-  if [ "$SKIP_DONE" = 1 ] && grep -q 'SUMMARY' "$log" 2>/dev/null; then
+  if [ "$SKIP_DONE" = 1 ] && [ -e "$log.clean" ]; then
     printf 'skip  %s: %s\n' "$module" "$name"; return 0
   fi
   local spec
@@ -43,6 +43,7 @@ run_case() {
   timeout "$CASE_TIMEOUT" compute-sanitizer --tool "$tool" --error-exitcode 99 "$bin" "$spec" \
     > "$log" 2>&1
   local rc=$? verdict=ok
+  rm -f "$log.clean"
   case $rc in
     0) grep -q 'SUMMARY: 0 ' "$log" || verdict=nosummary ;;
     99) verdict=ERRORS ;;
@@ -52,7 +53,7 @@ run_case() {
   grep -q 'No test cases matched' "$log" && verdict=NOMATCH
   printf '%-9s %s: %s (%s)\n' "$verdict" "$module" "$name" \
     "$(grep -o '[A-Z]* SUMMARY: .*' "$log" | tail -1)"
-  [ "$verdict" = ok ]
+  [ "$verdict" = ok ] && touch "$log.clean"
 }
 export -f run_case
 

@@ -1,0 +1,127 @@
+// A CUPTI activity tracer for the GPU machine, which has no Nsight Systems: it records the
+// kernels, copies, memsets, synchronisations and runtime API calls issued between trace::on()
+// and trace::off() (one window, e.g. one integrate), and trace::dump() writes their counts and
+// times per window, so fixed per-frame costs (launches, host round trips) can be counted.
+// Not part of any CMake target (it needs CUPTI, -lcupti): bench/support/trace_large_scene.sh
+// builds disc_large_scene with it. Run on the host backend only (no records), not yet on a GPU
+// (session 10).
+#pragma once
+#include <cupti.h>
+#include <cxxabi.h>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace trace {
+struct agg {
+  unsigned long long count = 0, ns = 0, bytes = 0;
+};
+inline std::map<std::string, agg> kernels, copies, apis, syncs;
+inline unsigned long long windows = 0, window_ns = 0;
+inline uint64_t t_on = 0;
+inline bool active = false;
+
+inline std::string demangle(const char* n) {
+  int st = 0;
+  char* d = abi::__cxa_demangle(n, nullptr, nullptr, &st);
+  std::string s = st == 0 && d ? d : n;
+  std::free(d);
+  return s;
+}
+inline void CUPTIAPI buf_req(uint8_t** b, size_t* size, size_t* maxr) {
+  *size = 8 << 20;
+  *b = static_cast<uint8_t*>(std::aligned_alloc(8, *size));
+  *maxr = 0;
+}
+inline void CUPTIAPI buf_done(CUcontext, uint32_t, uint8_t* b, size_t, size_t valid) {
+  CUpti_Activity* r = nullptr;
+  while (cuptiActivityGetNextRecord(b, valid, &r) == CUPTI_SUCCESS) {
+    switch (r->kind) {
+      case CUPTI_ACTIVITY_KIND_KERNEL:
+      case CUPTI_ACTIVITY_KIND_CONCURRENT_KERNEL: {
+        auto* k = reinterpret_cast<CUpti_ActivityKernel10*>(r);
+        auto& a = kernels[demangle(k->name)];
+        a.count++, a.ns += k->end - k->start;
+        break;
+      }
+      case CUPTI_ACTIVITY_KIND_MEMCPY: {
+        auto* m = reinterpret_cast<CUpti_ActivityMemcpy6*>(r);
+        auto& a = copies["memcpy kind " + std::to_string(m->copyKind)];
+        a.count++, a.ns += m->end - m->start, a.bytes += m->bytes;
+        break;
+      }
+      case CUPTI_ACTIVITY_KIND_MEMSET: {
+        auto* m = reinterpret_cast<CUpti_ActivityMemset4*>(r);
+        auto& a = copies["memset"];
+        a.count++, a.ns += m->end - m->start, a.bytes += m->bytes;
+        break;
+      }
+      case CUPTI_ACTIVITY_KIND_SYNCHRONIZATION: {
+        auto* s = reinterpret_cast<CUpti_ActivitySynchronization2*>(r);
+        auto& a = syncs["sync type " + std::to_string(s->type)];
+        a.count++, a.ns += s->end - s->start;
+        break;
+      }
+      case CUPTI_ACTIVITY_KIND_RUNTIME:
+      case CUPTI_ACTIVITY_KIND_DRIVER: {
+        auto* c = reinterpret_cast<CUpti_ActivityAPI*>(r);
+        const char* name = nullptr;
+        cuptiGetCallbackName(r->kind == CUPTI_ACTIVITY_KIND_RUNTIME ? CUPTI_CB_DOMAIN_RUNTIME_API
+                                                                    : CUPTI_CB_DOMAIN_DRIVER_API,
+                             c->cbid, &name);
+        auto& a = apis[(r->kind == CUPTI_ACTIVITY_KIND_RUNTIME ? "rt " : "drv ")
+                       + std::string(name ? name : "?")];
+        a.count++, a.ns += c->end - c->start;
+        break;
+      }
+      default:
+        break;
+    }
+  }
+  std::free(b);
+}
+inline const CUpti_ActivityKind kinds[] = {
+    CUPTI_ACTIVITY_KIND_CONCURRENT_KERNEL, CUPTI_ACTIVITY_KIND_MEMCPY, CUPTI_ACTIVITY_KIND_MEMSET,
+    CUPTI_ACTIVITY_KIND_SYNCHRONIZATION, CUPTI_ACTIVITY_KIND_RUNTIME};
+inline void init() {
+  cuptiActivityRegisterCallbacks(buf_req, buf_done);
+}
+inline void on() {  // call with the stream idle
+  for (auto k : kinds)
+    cuptiActivityEnable(k);
+  cuptiGetTimestamp(&t_on);
+}
+inline void off() {
+  uint64_t t = 0;
+  cuptiGetTimestamp(&t);
+  for (auto k : kinds)
+    cuptiActivityDisable(k);
+  windows++, window_ns += t - t_on;
+}
+inline void dump(const char* path) {
+  cuptiActivityFlushAll(1);
+  FILE* f = std::fopen(path, "w");
+  if (!f) return;
+  const double w = windows ? double(windows) : 1.0;
+  std::fprintf(f, "windows %llu, mean window %.3f ms\n", windows, window_ns / w / 1e6);
+  auto section = [&](const char* title, std::map<std::string, agg>& m) {
+    std::vector<std::pair<std::string, agg>> v(m.begin(), m.end());
+    std::sort(v.begin(), v.end(), [](auto& a, auto& b) { return a.second.ns > b.second.ns; });
+    unsigned long long c = 0, ns = 0;
+    for (auto& [n, a] : v)
+      c += a.count, ns += a.ns;
+    std::fprintf(f, "\n== %s: %.1f per window, %.3f ms per window\n", title, c / w, ns / w / 1e6);
+    for (auto& [n, a] : v)
+      std::fprintf(f, "%8.2f/w %9.4f ms/w %10.0f B/w  %s\n", a.count / w, a.ns / w / 1e6,
+                   a.bytes / w, n.substr(0, 400).c_str());
+  };
+  section("kernels", kernels);
+  section("copies", copies);
+  section("syncs", syncs);
+  section("runtime api", apis);
+  std::fclose(f);
+}
+}  // namespace trace

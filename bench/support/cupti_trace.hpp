@@ -3,12 +3,13 @@
 // and trace::off() (one window, e.g. one integrate), and trace::dump() writes their counts and
 // times per window, so fixed per-frame costs (launches, host round trips) can be counted.
 // Not part of any CMake target (it needs CUPTI, -lcupti): bench/support/trace_large_scene.sh
-// builds disc_large_scene with it. Run on the host backend only (no records), not yet on a GPU
-// (session 10).
+// builds disc_large_scene with it. Not yet run on a GPU (session 10); without one, CUPTI cannot
+// enable activity records and the tracer exits with that error.
 #pragma once
 #include <cupti.h>
 #include <cxxabi.h>
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -22,7 +23,15 @@ struct agg {
 inline std::map<std::string, agg> kernels, copies, apis, syncs;
 inline unsigned long long windows = 0, window_ns = 0;
 inline uint64_t t_on = 0;
-inline bool active = false;
+
+// A report of zeros from a tracer that never started would read as "no launches": fail loudly.
+inline void check(CUptiResult r, const char* what) {
+  if (r == CUPTI_SUCCESS) return;
+  const char* msg = nullptr;
+  cuptiGetResultString(r, &msg);
+  std::fprintf(stderr, "cupti_trace: %s failed: %s\n", what, msg ? msg : "?");
+  std::exit(1);
+}
 
 inline std::string demangle(const char* n) {
   int st = 0;
@@ -40,7 +49,6 @@ inline void CUPTIAPI buf_done(CUcontext, uint32_t, uint8_t* b, size_t, size_t va
   CUpti_Activity* r = nullptr;
   while (cuptiActivityGetNextRecord(b, valid, &r) == CUPTI_SUCCESS) {
     switch (r->kind) {
-      case CUPTI_ACTIVITY_KIND_KERNEL:
       case CUPTI_ACTIVITY_KIND_CONCURRENT_KERNEL: {
         auto* k = reinterpret_cast<CUpti_ActivityKernel10*>(r);
         auto& a = kernels[demangle(k->name)];
@@ -65,15 +73,11 @@ inline void CUPTIAPI buf_done(CUcontext, uint32_t, uint8_t* b, size_t, size_t va
         a.count++, a.ns += s->end - s->start;
         break;
       }
-      case CUPTI_ACTIVITY_KIND_RUNTIME:
-      case CUPTI_ACTIVITY_KIND_DRIVER: {
+      case CUPTI_ACTIVITY_KIND_RUNTIME: {
         auto* c = reinterpret_cast<CUpti_ActivityAPI*>(r);
         const char* name = nullptr;
-        cuptiGetCallbackName(r->kind == CUPTI_ACTIVITY_KIND_RUNTIME ? CUPTI_CB_DOMAIN_RUNTIME_API
-                                                                    : CUPTI_CB_DOMAIN_DRIVER_API,
-                             c->cbid, &name);
-        auto& a = apis[(r->kind == CUPTI_ACTIVITY_KIND_RUNTIME ? "rt " : "drv ")
-                       + std::string(name ? name : "?")];
+        cuptiGetCallbackName(CUPTI_CB_DOMAIN_RUNTIME_API, c->cbid, &name);
+        auto& a = apis[name ? name : "?"];
         a.count++, a.ns += c->end - c->start;
         break;
       }
@@ -87,26 +91,33 @@ inline const CUpti_ActivityKind kinds[] = {
     CUPTI_ACTIVITY_KIND_CONCURRENT_KERNEL, CUPTI_ACTIVITY_KIND_MEMCPY, CUPTI_ACTIVITY_KIND_MEMSET,
     CUPTI_ACTIVITY_KIND_SYNCHRONIZATION, CUPTI_ACTIVITY_KIND_RUNTIME};
 inline void init() {
-  cuptiActivityRegisterCallbacks(buf_req, buf_done);
+  check(cuptiActivityRegisterCallbacks(buf_req, buf_done), "cuptiActivityRegisterCallbacks");
 }
 inline void on() {  // call with the stream idle
   for (auto k : kinds)
-    cuptiActivityEnable(k);
-  cuptiGetTimestamp(&t_on);
+    check(cuptiActivityEnable(k), "cuptiActivityEnable");
+  check(cuptiGetTimestamp(&t_on), "cuptiGetTimestamp");
 }
 inline void off() {
   uint64_t t = 0;
-  cuptiGetTimestamp(&t);
+  check(cuptiGetTimestamp(&t), "cuptiGetTimestamp");
   for (auto k : kinds)
-    cuptiActivityDisable(k);
+    check(cuptiActivityDisable(k), "cuptiActivityDisable");
   windows++, window_ns += t - t_on;
 }
 inline void dump(const char* path) {
-  cuptiActivityFlushAll(1);
+  check(cuptiActivityFlushAll(1), "cuptiActivityFlushAll");
+  size_t dropped = 0;
+  check(cuptiActivityGetNumDroppedRecords(nullptr, 0, &dropped),
+        "cuptiActivityGetNumDroppedRecords");
   FILE* f = std::fopen(path, "w");
-  if (!f) return;
+  if (!f) {
+    std::fprintf(stderr, "cupti_trace: cannot write %s\n", path);
+    std::exit(1);
+  }
   const double w = windows ? double(windows) : 1.0;
-  std::fprintf(f, "windows %llu, mean window %.3f ms\n", windows, window_ns / w / 1e6);
+  std::fprintf(f, "windows %llu, mean window %.3f ms, dropped records %zu\n", windows,
+               window_ns / w / 1e6, dropped);
   auto section = [&](const char* title, std::map<std::string, agg>& m) {
     std::vector<std::pair<std::string, agg>> v(m.begin(), m.end());
     std::sort(v.begin(), v.end(), [](auto& a, auto& b) { return a.second.ns > b.second.ns; });

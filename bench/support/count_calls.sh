@@ -2,9 +2,10 @@
 # Counts, per stage of mapper::integrate, the bulk calls disc makes on frames [COUNT_FROM,
 # COUNT_TO) (default 300-500) of disc_large_scene, on the CPU: no GPU needed. The CUDA backend
 # runs the same calls (one source), so this is its census too: every call that hands a value back
-# to the host (a count, a size, to_host) is a stream synchronisation there, and every other call is
-# one or more kernel launches. It builds a host disc_large_scene against a scratch copy of
-# include/ with a counter in detail::with_thrust and to_host; the stage is the index of
+# to the host (a count, a size, to_host) is a stream synchronisation there, copy_any is a
+# cudaMemcpyAsync, and every other call is one or more kernel launches. It builds a host
+# disc_large_scene against a scratch copy of include/ with a counter in detail::with_thrust,
+# copy_any and to_host; the stage is the index of
 # stage_clock::lap (-1 input checks, 0 front end, 1 features, 2 broad phase, 3 overlap, 4 update).
 #
 #   bash bench/support/count_calls.sh OUT_BINARY          # g++, about 1 min
@@ -42,7 +43,14 @@ template <class F>
 decltype(auto) with_thrust(const host& policy, std::string_view where, F&& f) {
   call_counter::add(where, !std::is_void_v<decltype(f(thrust::omp::par))>);
 """)])
+# A copy_any is a cudaMemcpyAsync on CUDA, not a kernel: count it as itself, not as the host
+# backend's disc::copy inside it.
 patch(inc + "core/copy.hpp", [
+    ("#pragma once", "#pragma once\n#include <utility>"),
+    ("  } else {\n    copy(policy, src, dst);\n",
+     "  } else {\n    detail::call_counter::add(\"copy_any (cudaMemcpyAsync)\", false);\n"
+     "    const bool was_on = std::exchange(detail::call_counter::on, false);\n"
+     "    copy(policy, src, dst);\n    detail::call_counter::on = was_on;\n"),
     ("  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n",
      "  detail::call_counter::add(\"to_host\", true);\n"
      "  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n")])
@@ -66,7 +74,7 @@ patch(root + "/bench/large_scene/main.cpp", [
     double a = 0, v = 0;
     std::printf("calls per integrate (stage: -1 input checks, 0 front end, 1 features, 2 broad phase, 3 overlap, 4 update)\\n%8s %8s  stage call\\n", "async", "value");
     for (const auto& [k, c] : cc::calls) { std::printf("%8.2f %8.2f  %s\\n", c.first / w, c.second / w, k.c_str()); a += c.first; v += c.second; }
-    std::printf("total: %.1f async calls (kernel launches on CUDA), %.1f value-returning (stream synchronisations on CUDA)\\n", a / w, v / w);
+    std::printf("total: %.1f async calls (kernel launches or copies on CUDA), %.1f value-returning (stream synchronisations on CUDA)\\n", a / w, v / w);
   }""")], work + "/main.cpp")
 PY
 g++ -std=c++20 -O3 -DNDEBUG -fopenmp -I"$work/include" -I"$root/bench" -I"$root/examples" \

@@ -50,6 +50,12 @@ run_case() {
     124 | 137) verdict=TIMEOUT ;;
     *) verdict=FAILED ;;
   esac
+  # A case that throws before its first CUDA call (a failing memory resource, a null argument)
+  # passes, but compute-sanitizer exits non-zero because it had nothing to instrument.
+  if [ $verdict = FAILED ] && grep -q 'terminated before first instrumented API call' "$log" &&
+    grep -q '^All tests passed' "$log"; then
+    verdict=ok
+  fi
   grep -q 'No test cases matched' "$log" && verdict=NOMATCH
   printf '%-9s %s: %s (%s)\n' "$verdict" "$module" "$name" \
     "$(grep -o '[A-Z]* SUMMARY: .*' "$log" | tail -1)"

@@ -52,7 +52,10 @@ struct unite_core_neighbours {
   view<std::uint32_t> parent;
   DISC_HD void operator()(std::size_t j) const {
     if (!sorted_core[j]) return;
-    const std::uint32_t i = g.order[j];
+    // `known` is a member of j's set, the latest root seen: sets only grow, so a neighbour whose
+    // parent is `known` is already joined, with one load and no finds, and each union starts
+    // its find of j's side next to the root instead of at j.
+    std::uint32_t known = g.order[j];
     const vec3f p = g.points[j];
     for (int c = 0; c < 5; ++c) {
       std::uint32_t b = 0, e = 0;
@@ -60,9 +63,9 @@ struct unite_core_neighbours {
       if (c == 4) e = static_cast<std::uint32_t>(j);
       for (std::uint32_t k = b; k < e; ++k) {
         if (!sorted_core[k] || !within_eps(p, g.points[k], eps2)) continue;
-        // Equal parents are a common ancestor: the pair is already in one set, no finds needed.
         const std::uint32_t o = g.order[k];
-        if (atomic_load(parent[i]) != atomic_load(parent[o])) uf_unite(parent, i, o);
+        const std::uint32_t po = atomic_load(parent[o]);
+        if (po != known && po != atomic_load(parent[known])) known = uf_unite(parent, known, o);
       }
     }
   }

@@ -49,6 +49,14 @@ struct voxel_range {
   }
 };
 
+/// One x slab of a (segment, instance) pair: `count` heap voxels from `begin` (the instance's
+/// voxels at that x with y in range), of which those with z in [zlo, zhi] are inside.
+struct slab_run {
+  std::uint32_t begin = 0, count = 0;
+  std::int32_t zlo = 0, zhi = -1;
+  std::uint32_t id = 0;  ///< the instance
+};
+
 /// (instance, segment) pairs of the broad phase, as instance << 32 | segment, ascending: so the
 /// pairs of one instance are adjacent and instances come in ascending order.
 struct region_pairs {
@@ -66,10 +74,9 @@ struct region_pairs {
     return voxel_range::of(segment_boxes[s], voxel_size)
            & voxel_range::of(rec[instance(p)].box, voxel_size);
   }
-  /// Calls emit(key) for the voxels of pair p's instance in slab x = range.lo[0] + k of the
-  /// intersection of the two boxes, ascending.
-  template <class Emit>
-  DISC_HD void visit(std::size_t p, std::uint32_t k, Emit&& emit) const {
+  /// Slab x = range.lo[0] + k of pair p's box intersection: the heap run of the instance's
+  /// voxels at that x with y in range (all z), and the z range a voxel of the run must be in.
+  DISC_HD slab_run slab(std::size_t p, std::uint32_t k) const {
     const voxel_range r = range(p);
     const std::int32_t x = r.lo[0] + static_cast<std::int32_t>(k);
     const instance_record& ir = rec[instance(p)];
@@ -77,10 +84,8 @@ struct region_pairs {
     const std::size_t b = lower_bound_index(own, voxel_key::pack(x, r.lo[1], r.lo[2]));
     const std::size_t e = lower_bound_index(
         own, voxel_key{voxel_key::pack(x, r.hi[1], voxel_key::max_coordinate).bits + 1});
-    for (std::size_t i = b; i < e; ++i) {
-      const std::int32_t z = own[i].z();
-      if (z >= r.lo[2] && z <= r.hi[2]) emit(own[i]);
-    }
+    return {ir.voxel_begin + static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(e - b),
+            r.lo[2], r.hi[2], instance(p)};
   }
 };
 
@@ -90,41 +95,73 @@ struct region_slab_count {
   DISC_HD std::uint32_t operator()(std::size_t p) const { return rp.range(p).slabs(); }
 };
 
-/// at[t] = the voxels of slab t (of the CSR slab offsets `so`), 0 for the entry past the last.
-struct count_slab_voxels {
+/// runs[t] = slab t (of the CSR slab offsets `so`); len[t] = its run's length, 0 past the last.
+struct write_slab_run {
   region_pairs rp;
   view<const std::uint32_t> so;
-  view<std::uint32_t> at;
+  view<slab_run> runs;
+  view<std::uint32_t> len;
   std::size_t slabs;
   DISC_HD void operator()(std::size_t t) const {
-    std::uint32_t c = 0;
-    if (t < slabs) {
-      const std::uint32_t p = segment_of(so, static_cast<std::int64_t>(t));
-      rp.visit(p, static_cast<std::uint32_t>(t - so[p]), [&](voxel_key) { ++c; });
+    if (t >= slabs) {
+      len[t] = 0;
+      return;
     }
-    at[t] = c;
+    const std::uint32_t p = segment_of(so, static_cast<std::int64_t>(t));
+    runs[t] = rp.slab(p, static_cast<std::uint32_t>(t - so[p]));
+    len[t] = runs[t].count;
   }
 };
 
-/// Writes the voxels of slab k of pair p as (key, instance) from position at[t] on.
-struct write_slab_voxels {
-  region_pairs rp;
-  view<std::uint32_t> at;
+/// Candidate c of the runs (CSR offsets `co`): its slab and heap voxel.
+struct slab_candidate {
+  view<const slab_run> runs;
+  view<const std::uint32_t> co;
+  view<const voxel_key> heap;
+  DISC_HD std::uint32_t slab_of(std::size_t c) const {
+    return segment_of(co, static_cast<std::int64_t>(c));
+  }
+  DISC_HD bool inside(std::size_t c, std::uint32_t t, voxel_key& key) const {
+    key = heap[runs[t].begin + (c - co[t])];
+    const std::int32_t z = key.z();
+    return z >= runs[t].zlo && z <= runs[t].zhi;
+  }
+};
+
+/// flag[c] = 1 when candidate c lies inside its slab's z range, 0 past the last candidate.
+struct flag_slab_candidate {
+  slab_candidate sc;
+  std::size_t candidates;
+  view<std::uint32_t> flag;
+  DISC_HD void operator()(std::size_t c) const {
+    voxel_key key;
+    flag[c] = c < candidates && sc.inside(c, sc.slab_of(c), key) ? 1u : 0u;
+  }
+};
+
+/// Writes candidate c, when inside, as (key, instance) at its rank pos[c] among those inside.
+struct write_slab_candidate {
+  slab_candidate sc;
+  view<const std::uint32_t> pos;
   view<std::uint64_t> keys;
   view<std::uint32_t> owners;
-  DISC_HD void operator()(std::uint32_t p, std::uint32_t k, std::size_t t) const {
-    std::uint32_t w = at[t];
-    const std::uint32_t id = rp.instance(p);
-    rp.visit(p, k, [&](voxel_key key) {
-      keys[w] = key.bits;
-      owners[w++] = id;
-    });
+  DISC_HD void operator()(std::size_t c) const {
+    if (pos[c + 1] == pos[c]) return;
+    const std::uint32_t t = sc.slab_of(c);
+    voxel_key key;
+    sc.inside(c, t, key);
+    keys[pos[c]] = key.bits;
+    owners[pos[c]] = sc.runs[t].id;
   }
 };
 
 /// The pairs' instance voxels inside their paired boxes as (voxel, instance id), unsorted and
 /// possibly repeated (a voxel inside two boxes of the same instance), written after `reserve`
-/// free leading entries that the caller fills.
+/// free leading entries that the caller fills. Ordered by pair, slab, then heap position.
+/// One thread per candidate voxel (every voxel of a slab's run), not per slab: slab runs range
+/// from one voxel to thousands (a floor), and a thread per slab both stalls its warp on the long
+/// ones and writes 32 scattered streams per warp (4x the time of the same loop that only counts,
+/// on an H100).
 template <class P, class M = memory_space_t<P>>
 void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
                    std::size_t trailing, buffer<std::uint64_t, M>& keys,
@@ -132,17 +169,22 @@ void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
   buffer<std::uint32_t, M> slab_offsets(policy, rp.pairs.size() + 1);
   const std::size_t slabs =
       range_offsets(policy, rp.pairs.size(), region_slab_count{rp}, slab_offsets.view());
-  buffer<std::uint32_t, M> at(policy, slabs + 1);
-  const view<const std::uint32_t> so = slab_offsets.view();
-  auto av = at.view();
-  for_each_index(policy, slabs + 1, count_slab_voxels{rp, so, av, slabs});
-  exclusive_scan(policy, at, at, 0u);
-  const std::size_t inside = to_host(policy, av.subview(slabs, 1))[0];
+  buffer<slab_run, M> runs(policy, slabs);
+  buffer<std::uint32_t, M> co(policy, slabs + 1);
+  for_each_index(policy, slabs + 1,
+                 write_slab_run{rp, slab_offsets.view(), runs.view(), co.view(), slabs});
+  exclusive_scan(policy, co, co, 0u);
+  const std::size_t candidates = to_host(policy, co.view().subview(slabs, 1))[0];
+  const slab_candidate sc{runs.view(), co.view(), rp.heap};
+  buffer<std::uint32_t, M> pos(policy, candidates + 1);
+  for_each_index(policy, candidates + 1, flag_slab_candidate{sc, candidates, pos.view()});
+  exclusive_scan(policy, pos, pos, 0u);
+  const std::size_t inside = to_host(policy, pos.view().subview(candidates, 1))[0];
   keys = buffer<std::uint64_t, M>(policy, reserve + inside + trailing);
   owners = buffer<std::uint32_t, M>(policy, reserve + inside + trailing);
-  for_each_range_element(policy, so, slabs,
-                         write_slab_voxels{rp, av, keys.view().subview(reserve, inside),
-                                           owners.view().subview(reserve, inside)});
+  for_each_index(policy, candidates,
+                 write_slab_candidate{sc, pos.view(), keys.view().subview(reserve, inside),
+                                      owners.view().subview(reserve, inside)});
 }
 
 /// The voxels of segment s (segment node nv.active.size() + s).

@@ -31,20 +31,18 @@ DISC_HD inline std::uint32_t uf_find(view<std::uint32_t> parent, std::uint32_t x
   return x;
 }
 
-/// Merges the sets of `a` and `b`: the larger root is linked under the smaller. Returns the
-/// merged set's root as of the link (other threads may link it under a smaller one later).
-DISC_HD inline std::uint32_t uf_unite(view<std::uint32_t> parent, std::uint32_t a,
-                                      std::uint32_t b) {
+/// Merges the sets of `a` and `b`: the larger root is linked under the smaller.
+DISC_HD inline void uf_unite(view<std::uint32_t> parent, std::uint32_t a, std::uint32_t b) {
   while (true) {
     a = uf_find(parent, a);
     b = uf_find(parent, b);
-    if (a == b) return a;
+    if (a == b) return;
     if (a < b) {
       const std::uint32_t t = a;
       a = b;
       b = t;
     }
-    if (atomic_cas(parent[a], a, b) == a) return b;  // a was still a root: linked
+    if (atomic_cas(parent[a], a, b) == a) return;  // a was still a root: linked
   }
 }
 

@@ -43,32 +43,6 @@ void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t m
   for_each_index(policy, g.points.size(), write_core_flag{g, eps2, min_points, core, sorted_core});
 }
 
-/// parent[order[j]] = the smallest input index among sorted point j and, when j is core, its
-/// core neighbours within eps: a forest of real edges with parent[x] <= x (see
-/// dbscan_unite_cores). Plain stores: this pass only reads the flags and points.
-struct hook_to_smallest_neighbour {
-  grid_ref g;
-  double eps2;
-  view<const std::uint8_t> sorted_core;
-  view<std::uint32_t> parent;
-  DISC_HD void operator()(std::size_t j) const {
-    const std::uint32_t i = g.order[j];
-    std::uint32_t smallest = i;
-    if (sorted_core[j]) {
-      const vec3f p = g.points[j];
-      for (int c = 0; c < 9; ++c) {
-        std::uint32_t b = 0, e = 0;
-        g.column(j, c, b, e);
-        for (std::uint32_t k = b; k < e; ++k) {
-          const std::uint32_t o = g.order[k];
-          if (o < smallest && sorted_core[k] && within_eps(p, g.points[k], eps2)) smallest = o;
-        }
-      }
-    }
-    parent[i] = smallest;
-  }
-};
-
 /// Unites core sorted point j with the core points within eps in the half of its neighbourhood
 /// before it (see dbscan_unite_cores).
 struct unite_core_neighbours {
@@ -98,24 +72,10 @@ struct unite_core_neighbours {
 /// of core point i's component (non-core: parent[i] = i). Each pair is visited from one side only:
 /// columns 0-3 are the (dx, dy) < (0, 0) half of the 3 x 3, and column 4 (dx = dy = 0) holds the
 /// z-1, z, z+1 cells in sorted order, whose points before j are the other half.
-///
-/// On CUDA every core point is first hooked to its smallest core neighbour and the forest is
-/// flattened: each parent is a real edge's end, so the forest is a valid start, and the points of
-/// a dense patch mostly share a root already, which the union pass's equal-parents test skips.
-/// Without it every GPU thread starts at once on singleton sets and nearly every pair runs a full
-/// union (1.4 ms of an H100's large-scene frame). The host's few threads walk the points nearly
-/// in order, so its pairs are mostly joined already, and the extra pass only costs (Replica voxel
-/// DBSCAN on 2 cores: 7.4 ms without, 10.1 ms with; docs/benchmarks.md).
 template <class P>
 void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
                         view<const std::uint8_t> sorted_core, view<std::uint32_t> parent) {
-  if constexpr (is_cuda_policy_v<P>) {
-    for_each_index(policy, g.points.size(),
-                   hook_to_smallest_neighbour{g, eps2, sorted_core, parent});
-    uf_flatten(policy, parent);
-  } else {
-    sequence(policy, parent, std::uint32_t{0});
-  }
+  sequence(policy, parent, std::uint32_t{0});
   for_each_index(policy, g.points.size(), unite_core_neighbours{g, eps2, sorted_core, parent});
   uf_flatten(policy, parent);  // non-core points are their own roots
 }

@@ -113,45 +113,38 @@ struct write_slab_run {
   }
 };
 
-/// Candidate c of the runs (CSR offsets `co`): its slab and heap voxel.
-struct slab_candidate {
+/// Voxel k of slab t's run, and whether it lies in the slab's z range.
+struct slab_voxel {
   view<const slab_run> runs;
-  view<const std::uint32_t> co;
   view<const voxel_key> heap;
-  DISC_HD std::uint32_t slab_of(std::size_t c) const {
-    return segment_of(co, static_cast<std::int64_t>(c));
-  }
-  DISC_HD bool inside(std::size_t c, std::uint32_t t, voxel_key& key) const {
-    key = heap[runs[t].begin + (c - co[t])];
+  DISC_HD bool inside(std::uint32_t t, std::uint32_t k, voxel_key& key) const {
+    key = heap[runs[t].begin + k];
     const std::int32_t z = key.z();
     return z >= runs[t].zlo && z <= runs[t].zhi;
   }
 };
 
-/// flag[c] = 1 when candidate c lies inside its slab's z range, 0 past the last candidate.
-struct flag_slab_candidate {
-  slab_candidate sc;
-  std::size_t candidates;
+/// flag[c] = 1 when candidate c (voxel k of slab t's run) is inside.
+struct flag_slab_voxel {
+  slab_voxel sv;
   view<std::uint32_t> flag;
-  DISC_HD void operator()(std::size_t c) const {
+  DISC_HD void operator()(std::uint32_t t, std::uint32_t k, std::size_t c) const {
     voxel_key key;
-    flag[c] = c < candidates && sc.inside(c, sc.slab_of(c), key) ? 1u : 0u;
+    flag[c] = sv.inside(t, k, key) ? 1u : 0u;
   }
 };
 
 /// Writes candidate c, when inside, as (key, instance) at its rank pos[c] among those inside.
-struct write_slab_candidate {
-  slab_candidate sc;
+struct write_slab_voxel {
+  slab_voxel sv;
   view<const std::uint32_t> pos;
   view<std::uint64_t> keys;
   view<std::uint32_t> owners;
-  DISC_HD void operator()(std::size_t c) const {
-    if (pos[c + 1] == pos[c]) return;
-    const std::uint32_t t = sc.slab_of(c);
+  DISC_HD void operator()(std::uint32_t t, std::uint32_t k, std::size_t c) const {
     voxel_key key;
-    sc.inside(c, t, key);
+    if (!sv.inside(t, k, key)) return;
     keys[pos[c]] = key.bits;
-    owners[pos[c]] = sc.runs[t].id;
+    owners[pos[c]] = sv.runs[t].id;
   }
 };
 
@@ -175,16 +168,17 @@ void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
                  write_slab_run{rp, slab_offsets.view(), runs.view(), co.view(), slabs});
   exclusive_scan(policy, co, co, 0u);
   const std::size_t candidates = to_host(policy, co.view().subview(slabs, 1))[0];
-  const slab_candidate sc{runs.view(), co.view(), rp.heap};
+  const slab_voxel sv{runs.view(), rp.heap};
   buffer<std::uint32_t, M> pos(policy, candidates + 1);
-  for_each_index(policy, candidates + 1, flag_slab_candidate{sc, candidates, pos.view()});
+  fill(policy, pos.view().subview(candidates, 1), 0u);
+  for_each_range_element(policy, co.view(), candidates, flag_slab_voxel{sv, pos.view()});
   exclusive_scan(policy, pos, pos, 0u);
   const std::size_t inside = to_host(policy, pos.view().subview(candidates, 1))[0];
   keys = buffer<std::uint64_t, M>(policy, reserve + inside + trailing);
   owners = buffer<std::uint32_t, M>(policy, reserve + inside + trailing);
-  for_each_index(policy, candidates,
-                 write_slab_candidate{sc, pos.view(), keys.view().subview(reserve, inside),
-                                      owners.view().subview(reserve, inside)});
+  for_each_range_element(policy, co.view(), candidates,
+                         write_slab_voxel{sv, pos.view(), keys.view().subview(reserve, inside),
+                                          owners.view().subview(reserve, inside)});
 }
 
 /// The voxels of segment s (segment node nv.active.size() + s).

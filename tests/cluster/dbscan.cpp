@@ -143,6 +143,39 @@ std::vector<std::uint32_t> one_segment(const std::vector<vec3f>& pts) {
   return {0, static_cast<std::uint32_t>(pts.size())};
 }
 
+/// Depth-frame-like segments: a jittered grid on a plane in each segment, cut into strips by
+/// gaps wider than eps and joined again by a few one-point-wide bridges, over a few noise
+/// points. Strip, bridge and gap choices vary with the seed, so some segments have one large
+/// component (skipped by the union's vote) and others several of similar size.
+std::vector<vec3f> strips(std::uint64_t seed, std::vector<std::uint32_t>& offsets) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<vec3f> pts;
+  offsets = {0};
+  for (int s = 0; s < 7; ++s) {
+    const int strips_n = 1 + static_cast<int>(u(rng) * 4),
+              side = 24 + static_cast<int>(u(rng) * 16);
+    const float z = 0.05f * static_cast<float>(s % 3);  // segments overlap in space
+    for (int strip = 0; strip < strips_n; ++strip) {
+      const float y0 = 0.6f * static_cast<float>(strip);  // 0.6 - 0.02 * side: gaps > eps
+      for (int i = 0; i < side; ++i)
+        for (int k = 0; k < side / 2; ++k)
+          pts.push_back({0.02f * i + 0.004f * u(rng), y0 + 0.02f * k + 0.004f * u(rng), z});
+      if (strip + 1 < strips_n && u(rng) < 0.6f) {  // a bridge to the next strip
+        const float x = 0.02f * static_cast<float>(side) * u(rng);
+        for (float y = y0 + 0.02f * (side / 2); y < y0 + 0.6f; y += 0.02f)
+          pts.push_back({x, y, z});
+      }
+    }
+    for (int i = 0; i < 40; ++i)
+      pts.push_back({2.0f * u(rng), 2.4f * u(rng), z + 0.5f * u(rng)});
+    std::shuffle(pts.begin() + offsets.back(), pts.end(), rng);
+    offsets.push_back(static_cast<std::uint32_t>(pts.size()));
+  }
+  offsets.push_back(offsets.back());  // an empty segment last
+  return pts;
+}
+
 }  // namespace cluster_dbscan_test
 
 using namespace cluster_dbscan_test;
@@ -170,6 +203,62 @@ TEMPLATE_TEST_CASE("dbscan matches the O(n^2) reference on random clouds", "[clu
     // one 64-bit key.
     check(policy, pts, {0, 700, 1400, 2100, 3000}, 0.01f, 5);
   }
+}
+
+TEMPLATE_TEST_CASE("dbscan matches the reference on surfaces cut into strips and bridged",
+                   "[cluster]", DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  for (std::uint64_t seed : {11u, 12u, 13u}) {
+    std::vector<std::uint32_t> offsets;
+    const auto pts = strips(seed, offsets);
+    check(policy, pts, offsets, 0.05f, 5);
+    check(policy, pts, offsets, 0.021f, 3);  // bridges barely hold: chains of eps-near pairs
+  }
+}
+
+TEST_CASE("dbscan's union rounds agree in both thread layouts", "[cluster]") {
+  // The CUDA layout (one thread per point and column) run by host threads: the same components
+  // as one thread per point, and as uniting every pair directly.
+  disc::host policy;
+  std::vector<std::uint32_t> offsets;
+  const auto pts = strips(21, offsets);
+  const float eps = 0.05f;
+  const double eps2 = double(eps) * eps;
+  auto p = disc::to_buffer(policy, pts);
+  auto off = disc::to_buffer(policy, offsets);
+  disc::buffer<std::uint32_t, disc::host_memory> seg(policy, pts.size());
+  disc::detail::expand_segments(policy, off.view(), seg.view());
+  const auto census =
+      disc::detail::census_cells(policy, p.view(), disc::detail::dbscan_cell_side(eps));
+  const auto grid = disc::detail::build_grid(
+      policy, disc::view<const vec3f>(p.view()), disc::view<const std::uint32_t>(seg.view()),
+      offsets.size() - 1, census, disc::detail::dbscan_cell_side(eps));
+  disc::buffer<std::uint8_t, disc::host_memory> core(policy, pts.size()),
+      sorted(policy, pts.size());
+  disc::detail::dbscan_core_flags(policy, grid.ref(), eps2, 5, core.view(), sorted.view());
+  std::vector<std::vector<std::uint32_t>> parents;
+  for (bool per_column : {false, true}) {
+    disc::buffer<std::uint32_t, disc::host_memory> parent(policy, pts.size());
+    disc::detail::dbscan_unite_cores(policy, grid.ref(), eps2, sorted.view(), off.view(),
+                                     parent.view(), per_column);
+    parents.push_back(disc::to_host(policy, parent));
+  }
+  CHECK(parents[0] == parents[1]);
+  // Direct: every core pair within eps of one segment, the smallest index as the root.
+  const auto c = disc::to_host(policy, core);
+  std::vector<std::size_t> want(pts.size());
+  std::iota(want.begin(), want.end(), std::size_t{0});
+  for (std::size_t s = 0; s + 1 < offsets.size(); ++s)
+    for (std::size_t i = offsets[s]; i < offsets[s + 1]; ++i)
+      for (std::size_t k = i + 1; k < offsets[s + 1]; ++k)
+        if (c[i] && c[k] && near(pts[i], pts[k], eps)) {
+          const std::size_t a = root(want, i), b = root(want, k);
+          want[std::max(a, b)] = std::min(a, b);
+        }
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    bad += parents[1][i] != root(want, i);
+  CHECK(bad == 0);
 }
 
 TEMPLATE_TEST_CASE("dbscan boundaries: distance == eps, duplicates, min_points 1", "[cluster]",

@@ -71,7 +71,7 @@ void dbscan_label(const P& policy, view<const vec3f> points, view<const std::uin
   buffer<std::uint8_t, M> sorted_core(policy, n);
   dbscan_core_flags(policy, grid.ref(), eps2, min_points, r.core.view(), sorted_core.view());
   buffer<std::uint32_t, M> parent(policy, n);
-  dbscan_unite_cores(policy, grid.ref(), eps2, sorted_core, parent.view());
+  dbscan_unite_cores(policy, grid.ref(), eps2, sorted_core, offsets, parent.view());
   buffer<std::uint32_t, M> rank(policy, n + 1);
   dbscan_number(policy, parent, r.core, seg, offsets, rank.view(), r.cluster_offset.view(),
                 r.labels.view());

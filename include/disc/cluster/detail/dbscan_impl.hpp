@@ -1,9 +1,9 @@
-// The passes of disc::dbscan over the sorted grid: core flags, unions of core neighbours,
-// component numbering, border assignment and the per-segment summary.
+// The passes of disc::dbscan over the sorted grid: core flags, component numbering, border
+// assignment and the per-segment summary (the unions of core neighbours: dbscan_union.hpp).
 #pragma once
 
+#include <disc/cluster/detail/dbscan_union.hpp>
 #include <disc/cluster/detail/grid.hpp>
-#include <disc/cluster/detail/union_find.hpp>
 #include <disc/core/detail/csr.hpp>
 
 #include <cstdint>
@@ -41,43 +41,6 @@ template <class P>
 void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t min_points,
                        view<std::uint8_t> core, view<std::uint8_t> sorted_core) {
   for_each_index(policy, g.points.size(), write_core_flag{g, eps2, min_points, core, sorted_core});
-}
-
-/// Unites core sorted point j with the core points within eps in the half of its neighbourhood
-/// before it (see dbscan_unite_cores).
-struct unite_core_neighbours {
-  grid_ref g;
-  double eps2;
-  view<const std::uint8_t> sorted_core;
-  view<std::uint32_t> parent;
-  DISC_HD void operator()(std::size_t j) const {
-    if (!sorted_core[j]) return;
-    const std::uint32_t i = g.order[j];
-    const vec3f p = g.points[j];
-    for (int c = 0; c < 5; ++c) {
-      std::uint32_t b = 0, e = 0;
-      g.column(j, c, b, e);
-      if (c == 4) e = static_cast<std::uint32_t>(j);
-      for (std::uint32_t k = b; k < e; ++k) {
-        if (!sorted_core[k] || !within_eps(p, g.points[k], eps2)) continue;
-        // Equal parents are a common ancestor: the pair is already in one set, no finds needed.
-        const std::uint32_t o = g.order[k];
-        if (atomic_load(parent[i]) != atomic_load(parent[o])) uf_unite(parent, i, o);
-      }
-    }
-  }
-};
-
-/// Unites every pair of core points within eps; afterwards parent[i] is the smallest input index
-/// of core point i's component (non-core: parent[i] = i). Each pair is visited from one side only:
-/// columns 0-3 are the (dx, dy) < (0, 0) half of the 3 x 3, and column 4 (dx = dy = 0) holds the
-/// z-1, z, z+1 cells in sorted order, whose points before j are the other half.
-template <class P>
-void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
-                        view<const std::uint8_t> sorted_core, view<std::uint32_t> parent) {
-  sequence(policy, parent, std::uint32_t{0});
-  for_each_index(policy, g.points.size(), unite_core_neighbours{g, eps2, sorted_core, parent});
-  uf_flatten(policy, parent);  // non-core points are their own roots
 }
 
 /// Writes rank[i] = 1 where point i (< n) is a core point and its component's root.

@@ -112,6 +112,41 @@ TEMPLATE_TEST_CASE("merge chains, erase remaps and growth", "[features]", DISC_T
   REQUIRE(all[2 * 1000 + 1] == -999.0f);
 }
 
+TEMPLATE_TEST_CASE("unchecked append, fuse and merge equal the checked calls", "[features]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  auto a = small_bank(policy), b = small_bank(policy);
+  const auto t = disc::to_buffer(policy, std::vector<std::uint32_t>{2, 0, 2});
+  const auto f = disc::to_buffer(policy, std::vector<float>{4, 0, 0, 4, 6, 6});
+  const auto q = disc::to_buffer(policy, std::vector<float>{0.7f, 0.2f, 0.9f});
+  a.fuse(policy, disc::quality_weighted_mean{}, t, f, q);
+  b.fuse(policy, disc::unchecked, disc::quality_weighted_mean{}, t, f, q);
+  a.fuse(policy, disc::exponential_moving_average{}, t, f, q);
+  b.fuse(policy, disc::unchecked, disc::exponential_moving_average{},
+         disc::group_targets(policy, t.view()), f, q);
+  a.append(policy, f, q);
+  b.append(policy, disc::unchecked, f, q);
+  const auto src = disc::to_buffer(policy, std::vector<std::uint32_t>{0, 4});
+  const auto dst = disc::to_buffer(policy, std::vector<std::uint32_t>{1, 2});
+  a.merge(policy, disc::count_weighted_mean{}, src, dst);
+  b.merge(policy, disc::unchecked, disc::count_weighted_mean{}, src,
+          disc::group_targets(policy, dst.view()));
+  CHECK(disc::to_host(policy, a.features()) == disc::to_host(policy, b.features()));
+  CHECK(disc::to_host(policy, a.quality()) == disc::to_host(policy, b.quality()));
+  CHECK(disc::to_host(policy, a.weight()) == disc::to_host(policy, b.weight()));
+  CHECK(disc::to_host(policy, a.counts()) == disc::to_host(policy, b.counts()));
+  // Sizes are still checked; values are not.
+  const auto short_q = disc::to_buffer(policy, std::vector<float>{0.5f});
+  disc_test::require_disc_error([&] { b.append(policy, disc::unchecked, f, short_q); },
+                                "disc::feature_bank::append: features has 6 values");
+  disc_test::require_disc_error(
+      [&] { b.fuse(policy, disc::unchecked, disc::keep_best_quality{}, src, f, q); },
+      "disc::feature_bank::fuse: ");
+  disc_test::require_disc_error(
+      [&] { b.merge(policy, disc::unchecked, disc::keep_best_quality{}, src, t); },
+      "disc::feature_bank::merge: ");
+}
+
 TEMPLATE_TEST_CASE("keep_best in a half bank; merge rejects clashes", "[features]",
                    DISC_TEST_POLICIES) {
   auto policy = make_policy<TestType>();

@@ -177,6 +177,12 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
     h[7] = -3;
     return disc::to_buffer(policy, h);
   }();
+  const auto huge_grid = [&] {
+    auto h = disc::to_host(policy, f1.dino);
+    for (auto& x : h)
+      x = 3e38f;  // finite, but pooling's sums overflow to inf, and normalising gives NaN
+    return disc::to_buffer(policy, h);
+  }();
   const disc::buffer<float, M> three_confidences = disc_test::on(policy, std::vector<float>(3, 1));
   const disc::buffer<std::uint8_t, M> short_colour =
       disc_test::on(policy, std::vector<std::uint8_t>(W * H * 3 - 1, 7));
@@ -203,6 +209,10 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
       {"NaN in the CLIP grid",
        [&](frame_in& in) {
          in.clip.features = nan_grid;
+       }},
+      {"DINO values whose pooled sums overflow",
+       [&](frame_in& in) {
+         in.dino.features = huge_grid;
        }},
       {"NaN pose",
        [](frame_in& in) {

@@ -28,6 +28,15 @@ inline void require(bool condition, std::string_view where, std::string_view wha
   if (!condition) throw error(where, what);
 }
 
+/// Tag of the bulk calls that skip their passes over the data (non-finite values, indices out of
+/// range): for callers that have already established what those passes check, such as
+/// disc::mapper for the rows it derives from checked inputs. Size checks still run: they cost no
+/// pass. On CUDA each skipped pass is a stream synchronisation.
+struct unchecked_t {
+  explicit unchecked_t() = default;
+};
+inline constexpr unchecked_t unchecked{};
+
 #if DISC_HAS_CUDA
 /// Converts a CUDA runtime status into a `disc::error` naming the call and the CUDA error.
 inline void check_cuda(cudaError_t status, std::string_view where, std::string_view call) {

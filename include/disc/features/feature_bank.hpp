@@ -57,6 +57,18 @@ struct is_bad_weight_at {
 };
 }  // namespace detail
 
+/// Observations grouped by their target instance (a stable sort by target): what fuse and merge
+/// compute from their targets. group_targets builds it once for several banks that take the same
+/// targets, as disc::mapper's DINO, CLIP and colour banks do.
+template <memory_space M>
+using target_groups = detail::target_segments<M>;
+
+/// The groups of `targets` for feature_bank's fuse and merge. Blocks.
+template <execution_policy P>
+target_groups<memory_space_t<P>> group_targets(const P& policy, view<const std::uint32_t> targets) {
+  return detail::segment_by_target(policy, targets);
+}
+
 /// N x C features of element type T (float or disc::half) in memory space M, contiguous and
 /// row-major (row i is instance i), plus per-instance quality, weight and count. Capacity grows
 /// geometrically, so appends are amortised O(rows appended). Every mutating call either succeeds
@@ -120,8 +132,15 @@ class feature_bank {
   /// `disc::error` on allocation failure (bank unchanged either way).
   template <policy_for<M> P>
   saved_rows save_rows(const P& policy, view<const std::uint32_t> ids) const {
+    buffer<std::uint32_t, M> below(policy, ids.size());
+    below.resize(policy, copy_if(policy, ids, below, is_less_than<std::size_t>{size_}));
+    return save_rows(policy, unchecked, below.view());
+  }
+  /// save_rows of `ids` that are all below size() (see disc::unchecked_t): no filtering pass.
+  template <policy_for<M> P>
+  saved_rows save_rows(const P& policy, unchecked_t, view<const std::uint32_t> ids) const {
     saved_rows s{buffer<std::uint32_t, M>(policy, ids.size()), {}, {}, {}, {}, size_};
-    s.ids.resize(policy, copy_if(policy, ids, s.ids, is_less_than<std::size_t>{size_}));
+    copy(policy, ids, s.ids.view());
     const std::size_t n = s.ids.size(), c = channels_;
     s.features = buffer<T, M>(policy, n * c);
     s.quality = buffer<float, M>(policy, n);
@@ -160,6 +179,14 @@ class feature_bank {
     auto f = view<const std::remove_const_t<element_t<F>>>(as_view(features_arg));
     auto q = view<const float>(as_view(qualities_arg));
     detail::check_observations(policy, f, q, channels_, where);
+    return append(policy, unchecked, f, q);
+  }
+  /// append without the scans of features and qualities (see disc::unchecked_t).
+  template <policy_for<M> P, viewable F, viewable Q>
+  std::size_t append(const P& policy, unchecked_t, F&& features_arg, Q&& qualities_arg) {
+    auto f = view<const std::remove_const_t<element_t<F>>>(as_view(features_arg));
+    auto q = view<const float>(as_view(qualities_arg));
+    detail::require_observation_sizes(f, q, channels_, "disc::feature_bank::append");
     const std::size_t first = size_, n = q.size();
     if (size_ + n > capacity_)
       reserve(policy, std::max({size_ + n, 2 * capacity_, std::size_t{16}}));
@@ -207,11 +234,33 @@ class feature_bank {
     detail::check_observations(policy, f, q, channels_, where);
     detail::require_equal_sizes(targets.size(), q.size(), where, "targets", "qualities");
     detail::require_in_range(policy, size_, targets, where, "targets");
+    fuse(policy, unchecked, rule, targets, f, q);
+  }
+  /// fuse without the scans of features, qualities and targets (see disc::unchecked_t).
+  template <policy_for<M> P, fusion_rule R, viewable Targets, viewable F, viewable Q>
+  void fuse(const P& policy, unchecked_t, R rule, Targets&& targets_arg, F&& observations_arg,
+            Q&& qualities_arg) {
+    constexpr const char* where = "disc::feature_bank::fuse";
+    auto targets = view<const std::uint32_t>(as_view(targets_arg));
+    auto f = view<const std::remove_const_t<element_t<F>>>(as_view(observations_arg));
+    auto q = view<const float>(as_view(qualities_arg));
+    detail::require_observation_sizes(f, q, channels_, where);
+    detail::require_equal_sizes(targets.size(), q.size(), where, "targets", "qualities");
     if (targets.empty()) return;
-    auto seg = detail::segment_by_target(policy, targets);
+    fuse(policy, unchecked, rule, group_targets(policy, targets), f, q);
+  }
+  /// fuse, unchecked, with targets grouped by group_targets.
+  template <policy_for<M> P, fusion_rule R, viewable F, viewable Q>
+  void fuse(const P& policy, unchecked_t, R rule, const target_groups<M>& targets,
+            F&& observations_arg, Q&& qualities_arg) {
+    constexpr const char* where = "disc::feature_bank::fuse";
+    auto f = view<const std::remove_const_t<element_t<F>>>(as_view(observations_arg));
+    auto q = view<const float>(as_view(qualities_arg));
+    detail::require_observation_sizes(f, q, channels_, where);
+    detail::require_equal_sizes(targets.order.size(), q.size(), where, "targets", "qualities");
     using U = std::remove_const_t<element_t<F>>;
     detail::fold_segments(policy, rule, views(), detail::external_observations<U>{f, q, channels_},
-                          seg);
+                          targets);
   }
 
   /// Merges instance sources[i] into instance destinations[i] under `rule` (the source acts as
@@ -235,8 +284,28 @@ class feature_bank {
     require(clashes == 0, where,
             std::to_string(clashes) + " pairs have a source listed twice or a destination that "
                                       "is also a source");
-    auto seg = detail::segment_by_target(policy, dst);
-    detail::fold_segments(policy, rule, views(), detail::bank_observations<T>{views(), src}, seg);
+    merge(policy, unchecked, rule, src, dst);
+  }
+  /// merge without the scans for indices out of range and clashing pairs (see
+  /// disc::unchecked_t): the batch must satisfy what merge checks.
+  template <policy_for<M> P, fusion_rule R, viewable Src, viewable Dst>
+  void merge(const P& policy, unchecked_t, R rule, Src&& sources_arg, Dst&& destinations_arg) {
+    auto src = view<const std::uint32_t>(as_view(sources_arg));
+    auto dst = view<const std::uint32_t>(as_view(destinations_arg));
+    detail::require_equal_sizes(src.size(), dst.size(), "disc::feature_bank::merge", "sources",
+                                "destinations");
+    if (src.empty()) return;
+    merge(policy, unchecked, rule, src, group_targets(policy, dst));
+  }
+  /// merge, unchecked, with the destinations grouped by group_targets.
+  template <policy_for<M> P, fusion_rule R, viewable Src>
+  void merge(const P& policy, unchecked_t, R rule, Src&& sources_arg,
+             const target_groups<M>& destinations) {
+    auto src = view<const std::uint32_t>(as_view(sources_arg));
+    detail::require_equal_sizes(src.size(), destinations.order.size(), "disc::feature_bank::merge",
+                                "sources", "destinations");
+    detail::fold_segments(policy, rule, views(), detail::bank_observations<T>{views(), src},
+                          destinations);
   }
 
   /// Removes the instances listed in `ids` (duplicates allowed) and compacts the rest, keeping

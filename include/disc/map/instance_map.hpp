@@ -244,9 +244,14 @@ class instance_map {
     s.ids.resize(policy, copy_if(policy, ids, s.ids, detail::is_existing_id{size_}));
     s.records = buffer<instance_record, M>(policy, s.ids.size());
     gather(policy, s.ids.view(), records(), s.records);
-    s.dino = dino_.save_rows(policy, s.ids.view());
-    s.clip = clip_.save_rows(policy, s.ids.view());
-    s.colour = colour_.save_rows(policy, s.ids.view());
+    // The ids are below size(), so below a bank's size too when it has a row per id: no filter.
+    const auto rows_of = [&](const feature_bank<M>& bank) {
+      return bank.size() == size_ ? bank.save_rows(policy, unchecked, s.ids.view())
+                                  : bank.save_rows(policy, s.ids.view());
+    };
+    s.dino = rows_of(dino_);
+    s.clip = rows_of(clip_);
+    s.colour = rows_of(colour_);
     return s;
   }
   /// Returns to a saved state; allocates nothing. Voxels (and hits) written past the saved heap

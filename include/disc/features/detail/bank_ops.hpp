@@ -21,13 +21,20 @@ struct is_bad_quality {
   DISC_HD bool operator()(float x) const { return !(x >= 0.0f && x - x == 0.0f); }
 };
 
-template <execution_policy P, class U>
-void check_observations(const P& policy, view<const U> f, view<const float> q, std::size_t channels,
-                        const char* where) {
+/// One row of `channels` features per quality.
+template <class U>
+void require_observation_sizes(view<const U> f, view<const float> q, std::size_t channels,
+                               const char* where) {
   static_assert(feature_scalar<U>, "features must be float or disc::half");
   require(f.size() == q.size() * channels, where,
           "features has " + std::to_string(f.size()) + " values but " + std::to_string(q.size())
               + " rows of " + std::to_string(channels) + " channels were expected");
+}
+
+template <execution_policy P, class U>
+void check_observations(const P& policy, view<const U> f, view<const float> q, std::size_t channels,
+                        const char* where) {
+  require_observation_sizes(f, q, channels, where);
   require_accessible(policy, f, where, "features");
   require_accessible(policy, q, where, "qualities");
   require_finite(policy, f, where, "features");

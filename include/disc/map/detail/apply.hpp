@@ -57,22 +57,23 @@ void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& 
                                    obs, first, last});
 }
 
-/// The old voxels of changed node nodes[j]: an instance's, none for a segment.
-struct old_member_voxels {
-  node_voxels nv;
-  view<const std::uint32_t> nodes;
-  DISC_HD std::size_t operator()(std::size_t j) const {
-    return nv.is_instance(nodes[j]) ? nv.size(nodes[j]) : 0u;
+/// What the changed nodes take out of the map: old voxels and instances merged into another.
+struct member_losses {
+  std::size_t old_voxels = 0, merged = 0;
+  DISC_HD friend member_losses operator+(member_losses a, member_losses b) {
+    return {a.old_voxels + b.old_voxels, a.merged + b.merged};
   }
 };
 
-/// 1 when changed node nodes[j] is an instance merged into another survivor, else 0.
-struct merged_member_count {
+/// Changed node nodes[j]'s losses: an instance's voxels, and 1 when it merges into another
+/// survivor; nothing for a segment.
+struct member_loss_of {
   node_voxels nv;
   view<const std::uint32_t> nodes;
   view<const std::uint32_t> survivor;
-  DISC_HD std::size_t operator()(std::size_t j) const {
-    return nv.is_instance(nodes[j]) && nv.active[nodes[j]] != survivor[j] ? 1u : 0u;
+  DISC_HD member_losses operator()(std::size_t j) const {
+    if (!nv.is_instance(nodes[j])) return {};
+    return {nv.size(nodes[j]), nv.active[nodes[j]] != survivor[j] ? 1u : 0u};
   }
 };
 
@@ -140,10 +141,8 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
                 last.view());
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
-  const std::size_t old_voxels = transform_reduce(
-      policy, plan.nodes.size(), old_member_voxels{nv, cn}, std::size_t{0}, plus{});
-  const std::size_t merged = transform_reduce(
-      policy, plan.nodes.size(), merged_member_count{nv, cn, sv}, std::size_t{0}, plus{});
+  const auto [old_voxels, merged] = transform_reduce(
+      policy, plan.nodes.size(), member_loss_of{nv, cn, sv}, member_losses{}, plus{});
   map.reserve_more(policy, plan.new_instances, u);  // may compact or move (a no-op when the
   // caller reserved first, as disc::mapper does): nv is stale after it
   // Past heap_used only: a failed transaction resets heap_used and these become garbage.
@@ -177,6 +176,7 @@ template <memory_space M>
 struct bank_updates {
   view<const std::uint32_t> new_roots;
   buffer<std::uint32_t, M> fused, fused_into, merged, merged_into;
+  target_groups<M> fused_groups, merged_groups;  // of fused_into and merged_into, for every bank
 };
 
 /// Whether changed node nodes[j] is an instance (below a) merged into another survivor.
@@ -255,7 +255,7 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
   auto cn = plan.nodes.view();
   auto nr = plan.new_roots.view();
-  bank_updates<M> u{nr, {}, {}, {}, {}};
+  bank_updates<M> u{nr, {}, {}, {}, {}, {}, {}};
   buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
   // Segments that joined an existing instance or a new one they do not found.
   const std::size_t nf =
@@ -268,6 +268,8 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   u.merged = merged_ids(policy, nv, plan, pick.view().first(nm));
   u.merged_into = buffer<std::uint32_t, M>(policy, nm);
   gather(policy, pick.view().first(nm), plan.survivor, u.merged_into);
+  if (nf > 0) u.fused_groups = group_targets(policy, u.fused_into.view());
+  if (nm > 0) u.merged_groups = group_targets(policy, u.merged_into.view());
   return u;
 }
 
@@ -309,10 +311,15 @@ void update_bank(const P& policy, feature_bank<M>& bank, Rule rule, const bank_u
     for_each_index(policy, nodes.size(), segment_weight{out.view(), quality, nodes, a});
     return out;
   };
-  if (!u.new_roots.empty()) bank.append(policy, rows_of(u.new_roots), quality_of(u.new_roots));
+  // The rows come from checked frame grids, and the plan's ids are below the bank size and
+  // merge each instance once into a survivor that is no source: the bank's scans would only
+  // repeat that (at a stream synchronisation each on CUDA).
+  if (!u.new_roots.empty())
+    bank.append(policy, unchecked, rows_of(u.new_roots), quality_of(u.new_roots));
   if (u.fused.size() > 0)
-    bank.fuse(policy, rule, u.fused_into, rows_of(u.fused.view()), quality_of(u.fused.view()));
-  if (u.merged.size() > 0) bank.merge(policy, rule, u.merged, u.merged_into);
+    bank.fuse(policy, unchecked, rule, u.fused_groups, rows_of(u.fused.view()),
+              quality_of(u.fused.view()));
+  if (u.merged.size() > 0) bank.merge(policy, unchecked, rule, u.merged, u.merged_groups);
 }
 
 /// Appends the new instances' first observations, fuses the other segments into their

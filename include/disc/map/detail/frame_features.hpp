@@ -113,6 +113,37 @@ struct frame_feature_rows {
   }
 };
 
+/// 1 where value i of the frame's rows (DINO, CLIP, quality, colour, colour weight, one after
+/// the other) is not finite, or is a negative quality or weight; else 0.
+struct is_bad_row_value {
+  view<const float> parts[5];
+  DISC_HD std::size_t operator()(std::size_t i) const {
+    int k = 0;
+    while (i >= parts[k].size())
+      i -= parts[k++].size();
+    const float x = parts[k].data()[i];
+    const bool weight = k == 2 || k == 4;
+    return (x - x == 0.0f && !(weight && x < 0.0f)) ? 0 : 1;  // NaN-safe under -ffast-math
+  }
+};
+
+/// Checks the frame's rows before they reach the map: pooling and view quality keep finite
+/// inputs finite unless sums overflow, and this one pass stands in for the banks' own scans,
+/// which the mapper skips (see disc::unchecked_t).
+template <class P, class M>
+void require_valid_rows(const P& policy, const frame_feature_rows<M>& r) {
+  const is_bad_row_value f{
+      {r.dino.view(), r.clip.view(), r.quality.view(), r.colour.view(), r.colour_weight.view()}};
+  std::size_t n = 0;
+  for (const auto& p : f.parts)
+    n += p.size();
+  const std::size_t bad = transform_reduce(policy, n, f, std::size_t{0}, plus{});
+  require(bad == 0, "disc::mapper::integrate",
+          std::to_string(bad)
+              + " values of the frame's segment features, view qualities or colours are not "
+                "finite or are negative weights (grid values so large that pooling overflows?)");
+}
+
 /// Element i of the rows (c per node) of the nodes' masks `mask`, from the pooled `features`.
 struct mask_row_element {
   view<float> out;
@@ -190,6 +221,7 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
   out.quality = buffer<float, M>(policy, seg.count);
   for_each_index(policy, seg.count, segment_quality{out.quality.view(), q.view(), seg.mask.view()});
   segment_colours(policy, f.masks, f.colour, seg.mask.view(), out.colour, out.colour_weight);
+  require_valid_rows(policy, out);
   return out;
 }
 

@@ -230,6 +230,49 @@ TEMPLATE_TEST_CASE("mask pooling and view quality match a direct reference", "[f
   }
 }
 
+TEMPLATE_TEST_CASE("the unchecked stages give what the checked ones give", "[features]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  auto fr = random_frame(9, 11, 16, 61, 83, 8);
+  const std::uint32_t n = 7;
+  auto labels = disc::to_buffer(policy, random_labels(fr, n, 12));
+  auto f = disc::to_buffer(policy, fr.f);
+  auto g = disc::to_buffer(policy, fr.global);
+  auto grid = grid_of(fr, f, g);
+  const disc::mask_set ms{labels.view(), {}, n, 61, 83};
+  disc::buffer<float, disc::memory_space_t<TestType>> d(policy, grid.patch_count()),
+      du(policy, grid.patch_count());
+  disc::distinctiveness(policy, grid, d);
+  disc::distinctiveness(policy, disc::unchecked, grid, du);
+  CHECK(disc::to_host(policy, d) == disc::to_host(policy, du));
+  const auto cov = disc::compute_coverage(policy, grid.layout(), ms);
+  const auto covu = disc::compute_coverage(policy, disc::unchecked, grid.layout(), ms);
+  CHECK(cov.entries == covu.entries);
+  CHECK(disc::to_host(policy, cov.coverage) == disc::to_host(policy, covu.coverage));
+  const auto pooled = disc::pool_masks(policy, grid, cov, disc::view<const float>(d.view()));
+  const auto pooledu =
+      disc::pool_masks(policy, disc::unchecked, grid, covu, disc::view<const float>(du.view()));
+  CHECK(disc::to_host(policy, pooled.features) == disc::to_host(policy, pooledu.features));
+  const auto plain = disc::pool_masks(policy, grid, ms);
+  const auto plainu = disc::pool_masks(policy, disc::unchecked, grid, ms);
+  CHECK(disc::to_host(policy, plain.features) == disc::to_host(policy, plainu.features));
+  const auto q = disc::to_host(policy, disc::view_quality(policy, grid, pooled));
+  const auto qu = disc::to_host(policy, disc::view_quality(policy, disc::unchecked, grid, pooledu));
+  REQUIRE(q.size() == qu.size());
+  for (std::size_t k = 0; k < q.size(); ++k)
+    CHECK(q[k].quality == qu[k].quality);
+  // Shapes are still checked without the scans.
+  const disc::mask_set small{labels.view(), {}, n, 60, 83};
+  disc_test::require_disc_error(
+      [&] { disc::compute_coverage(policy, disc::unchecked, grid.layout(), small); },
+      "disc::mask_coverage: masks are 60 x 83");
+  auto short_grid = grid;
+  short_grid.channels = 15;
+  disc_test::require_disc_error(
+      [&] { disc::distinctiveness(policy, disc::unchecked, short_grid, du); },
+      "disc::distinctiveness: features has");
+}
+
 TEMPLATE_TEST_CASE("S_angle is the mean facing term over each segment's voxels", "[features]",
                    DISC_TEST_POLICIES) {
   auto policy = make_policy<TestType>();

@@ -56,8 +56,19 @@ struct is_label_out_of_range {
   DISC_HD bool operator()(std::int32_t l) const { return l < 0 || l > n; }
 };
 
+/// Masks of the layout's image size, and a layout with patches.
+inline void require_layout_match(const patch_layout& layout, const mask_set& masks,
+                                 std::string_view where) {
+  require(masks.rows == layout.image_rows && masks.cols == layout.image_cols, where,
+          "masks are " + std::to_string(masks.rows) + " x " + std::to_string(masks.cols)
+              + " but the grid covers " + std::to_string(layout.image_rows) + " x "
+              + std::to_string(layout.image_cols) + " pixels");
+  require(layout.patch_count() > 0, where, "the grid has no patches");
+}
+
 template <execution_policy P>
-void validate_masks(const P& policy, const mask_set& masks, std::string_view where) {
+void validate_masks(const P& policy, const mask_set& masks, std::string_view where,
+                    bool scan_labels = true) {
   const std::size_t hw = masks.pixel_count();
   require(masks.labels.empty() || masks.labels.size() == hw, where,
           "labels has " + std::to_string(masks.labels.size()) + " values but the frame has "
@@ -70,7 +81,7 @@ void validate_masks(const P& policy, const mask_set& masks, std::string_view whe
           std::to_string(masks.count) + " masks but neither labels nor binary masks");
   detail::require_accessible(policy, masks.labels, where, "labels");
   detail::require_accessible(policy, masks.binary, where, "binary");
-  if (masks.labels.empty()) return;
+  if (masks.labels.empty() || !scan_labels) return;
   const auto n = static_cast<std::int32_t>(masks.count);
   const std::size_t bad = count_if(policy, masks.labels, is_label_out_of_range{n});
   require(bad == 0, where,
@@ -127,14 +138,20 @@ struct write_coverage_entry {
 template <execution_policy P>
 mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, const patch_layout& layout,
                                                   const mask_set& masks) {
+  detail::require_layout_match(layout, masks, "disc::mask_coverage");
+  detail::validate_masks(policy, masks, "disc::mask_coverage");
+  return compute_coverage(policy, unchecked, layout, masks);
+}
+
+/// compute_coverage without the scan of the labels' range (see disc::unchecked_t).
+template <execution_policy P>
+mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, unchecked_t,
+                                                  const patch_layout& layout,
+                                                  const mask_set& masks) {
   constexpr const char* where = "disc::mask_coverage";
   using M = memory_space_t<P>;
-  require(masks.rows == layout.image_rows && masks.cols == layout.image_cols, where,
-          "masks are " + std::to_string(masks.rows) + " x " + std::to_string(masks.cols)
-              + " but the grid covers " + std::to_string(layout.image_rows) + " x "
-              + std::to_string(layout.image_cols) + " pixels");
-  require(layout.patch_count() > 0, where, "the grid has no patches");
-  detail::validate_masks(policy, masks, where);
+  detail::require_layout_match(layout, masks, where);
+  detail::validate_masks(policy, masks, where, /*scan_labels=*/false);
   const std::size_t patches = layout.patch_count();
   const std::size_t slots = patches * masks.count;
   require(slots < std::numeric_limits<std::uint32_t>::max(), where,

@@ -76,9 +76,17 @@ struct scaled_by {
 template <execution_policy P, feature_scalar T, viewable Out>
 void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
                      const distinctiveness_config& config = {}) {
+  validate(policy, grid, "disc::distinctiveness");
+  distinctiveness(policy, unchecked, grid, out_arg, config);
+}
+
+/// distinctiveness without the scan of the grid's values (see disc::unchecked_t).
+template <execution_policy P, feature_scalar T, viewable Out>
+void distinctiveness(const P& policy, unchecked_t, const patch_grid<T>& grid, Out&& out_arg,
+                     const distinctiveness_config& config = {}) {
   constexpr const char* where = "disc::distinctiveness";
   auto out = as_view(out_arg);
-  validate(policy, grid, where);
+  validate(policy, unchecked, grid, where);
   require(config.epsilon >= 0.0f && std::isfinite(config.epsilon), where,
           "epsilon must be finite and >= 0");
   const std::size_t patches = grid.patch_count();

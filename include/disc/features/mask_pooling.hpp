@@ -176,6 +176,28 @@ pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>&
                                            const pooling_config& config = {}) {
   constexpr const char* where = "disc::pool_masks";
   validate(policy, grid, where);
+  // The pooling kernels index the grid and d by the coverage's patch indices: coverage of a
+  // finer grid would read past both.
+  const auto patches = static_cast<std::uint32_t>(grid.patch_count());
+  require(cov.entries <= cov.patch.size(), where, "coverage holds fewer entries than it claims");
+  const std::size_t foreign =
+      count_if(policy, view<const std::uint32_t>(cov.patch.view()).first(cov.entries),
+               is_at_least<std::uint32_t>{patches});
+  require(foreign == 0, where,
+          std::to_string(foreign) + " coverage entries name patches outside the grid's "
+              + std::to_string(patches) + " (coverage of another grid?)");
+  return pool_masks(policy, unchecked, grid, cov, d, config);
+}
+
+/// pool_masks without the scans of the grid's values and the coverage's patches (see
+/// disc::unchecked_t): for coverage computed from this grid's layout.
+template <execution_policy P, feature_scalar T>
+pooled_masks<memory_space_t<P>> pool_masks(const P& policy, unchecked_t, const patch_grid<T>& grid,
+                                           const mask_coverage<memory_space_t<P>>& cov,
+                                           view<const float> d = {},
+                                           const pooling_config& config = {}) {
+  constexpr const char* where = "disc::pool_masks";
+  validate(policy, unchecked, grid, where);
   require(d.empty() || d.size() == grid.patch_count(), where,
           "d has " + std::to_string(d.size()) + " values but the grid has "
               + std::to_string(grid.patch_count()) + " patches");
@@ -184,15 +206,6 @@ pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>&
   require(cov.entries <= cov.patch.size() && cov.entries <= cov.pixels.size()
               && cov.entries <= cov.coverage.size(),
           where, "coverage holds fewer entries than it claims");
-  // The pooling kernels index the grid and d by the coverage's patch indices: coverage of a
-  // finer grid would read past both.
-  const auto patches = static_cast<std::uint32_t>(grid.patch_count());
-  const std::size_t foreign =
-      count_if(policy, view<const std::uint32_t>(cov.patch.view()).first(cov.entries),
-               is_at_least<std::uint32_t>{patches});
-  require(foreign == 0, where,
-          std::to_string(foreign) + " coverage entries name patches outside the grid's "
-              + std::to_string(patches) + " (coverage of another grid?)");
   using M = memory_space_t<P>;
   pooled_masks<M> out;
   out.count = cov.count;
@@ -215,6 +228,15 @@ pooled_masks<memory_space_t<P>> pool_masks(const P& policy, const patch_grid<T>&
                                            const mask_set& masks, view<const float> d = {},
                                            const pooling_config& config = {}) {
   return pool_masks(policy, grid, compute_coverage(policy, grid.layout(), masks), d, config);
+}
+
+/// pool_masks of `masks`, unchecked (see disc::unchecked_t).
+template <execution_policy P, feature_scalar T>
+pooled_masks<memory_space_t<P>> pool_masks(const P& policy, unchecked_t, const patch_grid<T>& grid,
+                                           const mask_set& masks, view<const float> d = {},
+                                           const pooling_config& config = {}) {
+  return pool_masks(policy, unchecked, grid,
+                    compute_coverage(policy, unchecked, grid.layout(), masks), d, config);
 }
 
 }  // namespace disc

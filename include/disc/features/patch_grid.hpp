@@ -119,6 +119,15 @@ void require_finite(const P& policy, view<const T> v, std::string_view where,
 template <execution_policy P, feature_scalar T>
 void validate(const P& policy, const patch_grid<T>& grid, std::string_view where,
               bool need_global = false) {
+  validate(policy, unchecked, grid, where, need_global);
+  detail::require_finite(policy, grid.features, where, "features");
+  if (need_global) detail::require_finite(policy, grid.global_embedding, where, "global_embedding");
+}
+
+/// validate without the finiteness scans (see disc::unchecked_t): shapes and memory only.
+template <execution_policy P, feature_scalar T>
+void validate(const P& policy, unchecked_t, const patch_grid<T>& grid, std::string_view where,
+              bool need_global = false) {
   require(grid.channels > 0, where, "the grid has C = 0 channels");
   require(grid.rows > 0 && grid.cols > 0, where,
           "the grid has " + std::to_string(grid.rows) + " x " + std::to_string(grid.cols)
@@ -132,13 +141,11 @@ void validate(const P& policy, const patch_grid<T>& grid, std::string_view where
               + std::to_string(grid.rows) + " x " + std::to_string(grid.cols) + " x "
               + std::to_string(grid.channels) + " = " + std::to_string(want) + " were expected");
   detail::require_accessible(policy, grid.features, where, "features");
-  detail::require_finite(policy, grid.features, where, "features");
   if (need_global) {
     require(grid.global_embedding.size() == grid.channels, where,
             "global_embedding has " + std::to_string(grid.global_embedding.size())
                 + " values but the grid has C = " + std::to_string(grid.channels));
     detail::require_accessible(policy, grid.global_embedding, where, "global_embedding");
-    detail::require_finite(policy, grid.global_embedding, where, "global_embedding");
   }
 }
 

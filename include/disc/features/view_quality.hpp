@@ -95,7 +95,7 @@ struct is_bad_geometry_offset {
 
 template <execution_policy P>
 void validate_geometry(const P& policy, const segment_geometry& g, std::uint32_t count,
-                       const char* where) {
+                       const char* where, bool scan_offsets = true) {
   if (g.offsets.empty() && g.rays.empty() && g.normals.empty()) return;
   require(g.offsets.size() == std::size_t{count} + 1, where,
           "geometry offsets has " + std::to_string(g.offsets.size()) + " values but "
@@ -108,6 +108,7 @@ void validate_geometry(const P& policy, const segment_geometry& g, std::uint32_t
   require_accessible(policy, g.normals, where, "geometry normals");
   // The quality kernel reads rays and normals at every offset: a decreasing pair or a last
   // offset other than the voxel count would read outside them.
+  if (!scan_offsets) return;
   const auto voxels = static_cast<std::uint32_t>(g.rays.size() / 3);
   const std::size_t bad =
       transform_reduce(policy, count + std::size_t{1},
@@ -158,10 +159,23 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
     const segment_geometry& geometry = {}, const view_quality_config& config = {}) {
   constexpr const char* where = "disc::view_quality";
   validate(policy, grid, where, /*need_global=*/true);
+  detail::validate_geometry(policy, geometry, pooled.count, where);
+  return view_quality(policy, unchecked, grid, pooled, geometry, config);
+}
+
+/// view_quality without the scans of the grid's values and the geometry's offsets (see
+/// disc::unchecked_t).
+template <execution_policy P, feature_scalar T>
+buffer<quality_factors, memory_space_t<P>> view_quality(
+    const P& policy, unchecked_t, const patch_grid<T>& grid,
+    const pooled_masks<memory_space_t<P>>& pooled, const segment_geometry& geometry = {},
+    const view_quality_config& config = {}) {
+  constexpr const char* where = "disc::view_quality";
+  validate(policy, unchecked, grid, where, /*need_global=*/true);
   require(pooled.channels == grid.channels, where,
           "pooled features have " + std::to_string(pooled.channels) + " channels but the grid "
               + std::to_string(grid.channels));
-  detail::validate_geometry(policy, geometry, pooled.count, where);
+  detail::validate_geometry(policy, geometry, pooled.count, where, /*scan_offsets=*/false);
   const auto g = grid.global_embedding;
   const float g_sq = transform_reduce(policy, g.size(), detail::square_of<T>{g}, 0.0f);
   require(g_sq > 0.0f, where, "global_embedding has zero length");

@@ -203,18 +203,20 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
   const mask_set ms{f.masks.labels, f.masks.binary, f.masks.count,
                     static_cast<std::uint32_t>(f.masks.height),
                     static_cast<std::uint32_t>(f.masks.width)};
-  const auto dino = pool_masks(policy, f.dino, ms);
+  // validate_frame checked the grids' values and the front end the labels; the geometry comes
+  // from the front end's voxels. The stages' own scans would repeat that (see unchecked_t).
+  const auto dino = pool_masks(policy, unchecked, f.dino, ms);
   buffer<float, M> d(policy, f.clip.patch_count());
-  distinctiveness(policy, f.clip, d);
-  const auto cov = compute_coverage(policy, f.clip.layout(), ms);
-  const auto clip = pool_masks(policy, f.clip, cov, d.view());
+  distinctiveness(policy, unchecked, f.clip, d);
+  const auto cov = compute_coverage(policy, unchecked, f.clip.layout(), ms);
+  const auto clip = pool_masks(policy, unchecked, f.clip, cov, d.view());
   const auto offsets = mask_voxel_offsets(policy, fe, f.masks.count);
   const std::size_t v = fe.voxels.size();
   const segment_geometry geo{
       offsets.view(),
       view<const float>(reinterpret_cast<const float*>(fe.voxels.view_dirs.data()), 3 * v),
       view<const float>(reinterpret_cast<const float*>(fe.voxels.normals.data()), 3 * v)};
-  const auto q = view_quality(policy, f.clip, clip, geo, qc);
+  const auto q = view_quality(policy, unchecked, f.clip, clip, geo, qc);
   frame_feature_rows<M> out;
   out.dino = node_rows(policy, dino, seg.mask.view());
   out.clip = node_rows(policy, clip, seg.mask.view());

@@ -23,51 +23,27 @@ struct distinctiveness_config {
 };
 
 namespace detail {
-/// Patches per partial sum of channel_means: short serial loops, so a 512-channel grid gives
-/// thousands of threads instead of 512 long ones (0.16 ms a frame on an H200).
-inline constexpr std::size_t mean_chunk = 32;
-
-/// partial[b * channels + c] = sum of f[p][c] over patches [b * mean_chunk, (b + 1) * mean_chunk),
-/// in patch order.
+/// mean[c] = average over patches of f[p][c], summed in patch order.
 template <class T>
-struct write_channel_partial {
-  view<const T> f;
-  std::size_t patches, channels;
-  view<float> partial;
-  DISC_HD void operator()(std::size_t i) const {
-    const std::size_t b = i / channels, c = i % channels;
-    const std::size_t end = (b + 1) * mean_chunk < patches ? (b + 1) * mean_chunk : patches;
-    float sum = 0.0f;
-    for (std::size_t p = b * mean_chunk; p < end; ++p)
-      sum += to_float(f[p * channels + c]);
-    partial[i] = sum;
-  }
-};
-
-/// mean[c] = the chunks' partial sums of channel c, added in chunk order, over the patch count.
 struct write_channel_mean {
-  view<const float> partial;
-  std::size_t chunks, patches, channels;
+  view<const T> f;
+  std::size_t patches;
   view<float> mean;
+  std::size_t channels;
   DISC_HD void operator()(std::size_t c) const {
     float sum = 0.0f;
-    for (std::size_t b = 0; b < chunks; ++b)
-      sum += partial[b * channels + c];
+    for (std::size_t p = 0; p < patches; ++p)
+      sum += to_float(f[p * channels + c]);
     mean[c] = sum / static_cast<float>(patches);
   }
 };
 
-/// mean[c] = average over patches of f[p][c]: partial sums over chunks of mean_chunk patches,
-/// then their sum in chunk order (the same order on both backends). Threads of a warp read
+/// mean[c] = average over patches of f[p][c]; one thread per channel, so threads of a warp read
 /// neighbouring channels of one patch (coalesced).
 template <execution_policy P, feature_scalar T>
 void channel_means(const P& policy, view<const T> f, std::size_t patches, view<float> mean) {
-  const std::size_t channels = mean.size(), chunks = (patches + mean_chunk - 1) / mean_chunk;
-  buffer<float, memory_space_t<P>> partial(policy, chunks * channels);
-  for_each_index(policy, chunks * channels,
-                 write_channel_partial<T>{f, patches, channels, partial.view()});
-  for_each_index(policy, channels,
-                 write_channel_mean{partial.view(), chunks, patches, channels, mean});
+  const std::size_t channels = mean.size();
+  for_each_index(policy, channels, write_channel_mean<T>{f, patches, mean, channels});
 }
 
 /// (f_pc - mean_c)^2 of element i = p * channels + c of the grid.

@@ -326,6 +326,64 @@ TEMPLATE_TEST_CASE("lbvh_ref traverses in user kernels with early exit", "[spati
   }
 }
 
+TEMPLATE_TEST_CASE("lbvh_ref traverse_part: the parts make traverse's hits, each once", "[spatial]",
+                   DISC_TEST_POLICIES) {
+  auto policy = disc_test::make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  const auto queries = make_scene<float>(scene::uniform, 60, 41);
+  auto q = disc::to_buffer(policy, queries);
+  // Sizes where a path meets a leaf before `depth` bits (0-3 boxes), odd sizes, one large tree;
+  // depths past the tree's height, and a query box that holds everything.
+  for (const std::size_t n : {0, 1, 2, 3, 17, 1000}) {
+    for (const auto s : {scene::uniform, scene::identical, scene::nested}) {
+      const auto boxes = make_scene<float>(s, n, 40 + n);
+      disc::lbvh<float, M> tree(policy, disc::to_buffer(policy, boxes));
+      for (const std::uint32_t depth : {0u, 1u, 3u, 5u, 12u}) {
+        CAPTURE(n, name(s), depth);
+        const std::uint32_t parts = 1u << depth;
+        const std::size_t items = queries.size() * parts;
+        disc::buffer<std::uint32_t, M> counts(policy, items);
+        auto r = tree.ref();
+        auto qv = q.view();
+        auto cv = counts.view();
+        disc::for_each_index(policy, items, [=] DISC_HD(std::size_t t) {
+          std::uint32_t c = 0;
+          r.traverse_part(
+              static_cast<std::uint32_t>(t % parts), depth,
+              [&](const disc::aabb<float>& b) { return disc::intersects(b, qv[t / parts]); },
+              [&](std::uint32_t) { ++c; });
+          cv[t] = c;
+        });
+        std::vector<std::uint32_t> offsets = disc::to_host(policy, counts);
+        offsets.push_back(0);
+        std::exclusive_scan(offsets.begin(), offsets.end(), offsets.begin(), 0u);
+        auto off = disc::to_buffer(policy, offsets);
+        disc::buffer<std::uint32_t, M> hits(policy, offsets.back());
+        auto ov = off.view();
+        auto hv = hits.view();
+        disc::for_each_index(policy, items, [=] DISC_HD(std::size_t t) {
+          std::uint32_t at = ov[t];
+          r.traverse_part(
+              static_cast<std::uint32_t>(t % parts), depth,
+              [&](const disc::aabb<float>& b) { return disc::intersects(b, qv[t / parts]); },
+              [&](std::uint32_t i) { hv[at++] = i; });
+        });
+        const auto got = disc::to_host(policy, hits);
+        const auto want = brute_overlaps(boxes, queries, 0.0f);
+        for (std::size_t i = 0; i < queries.size(); ++i) {
+          std::vector<std::uint32_t> mine(got.begin() + offsets[i * parts],
+                                          got.begin() + offsets[(i + 1) * parts]);
+          std::sort(mine.begin(), mine.end());
+          const std::vector<std::uint32_t> ref(
+              want.indices.begin() + static_cast<std::ptrdiff_t>(want.offsets[i]),
+              want.indices.begin() + static_cast<std::ptrdiff_t>(want.offsets[i + 1]));
+          REQUIRE(mine == ref);
+        }
+      }
+    }
+  }
+}
+
 TEMPLATE_TEST_CASE("lbvh rejects bad input naming the call and the index", "[spatial]",
                    DISC_TEST_POLICIES) {
   auto policy = disc_test::make_policy<TestType>();

@@ -23,27 +23,34 @@ struct distinctiveness_config {
 };
 
 namespace detail {
-/// mean[c] = average over patches of f[p][c], summed in patch order.
+/// f[p][c] as float: the term of the channel sums.
 template <class T>
-struct write_channel_mean {
+struct grid_value {
   view<const T> f;
-  std::size_t patches;
-  view<float> mean;
   std::size_t channels;
-  DISC_HD void operator()(std::size_t c) const {
-    float sum = 0.0f;
-    for (std::size_t p = 0; p < patches; ++p)
-      sum += to_float(f[p * channels + c]);
-    mean[c] = sum / static_cast<float>(patches);
+  DISC_HD float operator()(std::size_t, std::size_t p, std::size_t c) const {
+    return to_float(f[p * channels + c]);
   }
 };
 
-/// mean[c] = average over patches of f[p][c]; one thread per channel, so threads of a warp read
-/// neighbouring channels of one patch (coalesced).
+/// mean[c] = the total of channel c over the patch count.
+struct write_channel_mean {
+  chunk_sums_ref sums;
+  float patches;
+  view<float> mean;
+  DISC_HD void operator()(std::size_t c) const { mean[c] = sums.total(0, c) / patches; }
+};
+
+/// mean[c] = average over patches of f[p][c], summed in chunks of patches (chunked_partial_sums:
+/// thousands of short threads, where one thread per channel walked every patch); threads of a
+/// warp read neighbouring channels of one patch (coalesced).
 template <execution_policy P, feature_scalar T>
 void channel_means(const P& policy, view<const T> f, std::size_t patches, view<float> mean) {
   const std::size_t channels = mean.size();
-  for_each_index(policy, channels, write_channel_mean<T>{f, patches, mean, channels});
+  const auto sums = chunked_partial_sums(policy, row_bounds{patches}, 1, patches, channels,
+                                         grid_value<T>{f, channels});
+  for_each_index(policy, channels,
+                 write_channel_mean{ref(sums), static_cast<float>(patches), mean});
 }
 
 /// (f_pc - mean_c)^2 of element i = p * channels + c of the grid.

@@ -96,38 +96,48 @@ void pool_mask_stats(const P& policy, const mask_coverage<M>& cov, view<const fl
                                   out.status.view(), !d.empty()});
 }
 
-// Element i = k * channels + c of the pooled features: the weighted mean of channel c over mask
-// k's patches (D-weighted when mask k's status allows it).
+// Column c < channels of coverage entry e = (patch q of mask k): w * f_qc; column `channels`:
+// w, the weight cov_kq * D_q, or cov_kq alone without D or where mask k's D-weights sum to 0
+// (its status says which).
 template <class T>
-struct weighted_mean_over_mask {
-  view<const std::uint32_t> off, patch;
+struct weighted_feature_term {
+  view<const std::uint32_t> patch;
   view<const float> covv;
   view<const pool_status> status;
-  view<float> feat;
+  view<const float> d;
   view<const T> f;
   std::size_t channels;
-  view<const float> d;
-  DISC_HD void operator()(std::size_t i) const {
-    const std::size_t k = i / channels, c = i % channels;
+  DISC_HD float operator()(std::size_t k, std::size_t e, std::size_t c) const {
     const bool use_d = !d.empty() && status[k] == pool_status::ok;
-    float sum = 0.0f, weight = 0.0f;
-    for (std::uint32_t e = off[k]; e < off[k + 1]; ++e) {
-      const float w = use_d ? covv[e] * d[patch[e]] : covv[e];
-      sum += w * to_float(f[std::size_t{patch[e]} * channels + c]);
-      weight += w;
-    }
-    feat[i] = weight > 0.0f ? sum / weight : 0.0f;
+    const float w = use_d ? covv[e] * d[patch[e]] : covv[e];
+    return c < channels ? w * to_float(f[std::size_t{patch[e]} * channels + c]) : w;
   }
 };
 
-// One thread per (mask, channel): neighbouring threads read neighbouring channels of a patch.
+// feat[k * channels + c] = mask k's weighted sum of channel c over its weight (0 without weight).
+struct divide_by_weight {
+  chunk_sums_ref sums;  // channels + 1 columns, the weight last
+  std::size_t channels;
+  view<float> feat;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::size_t k = i / channels, c = i % channels;
+    const float weight = sums.total(k, channels);
+    feat[i] = weight > 0.0f ? sums.total(k, c) / weight : 0.0f;
+  }
+};
+
+// The weighted mean of each channel over each mask's patches, from chunked sums (a mask that
+// covers most of the grid no longer runs on a few long threads): neighbouring threads read
+// neighbouring channels of a patch.
 template <execution_policy P, feature_scalar T, memory_space M>
 void pool_weighted_sums(const P& policy, const mask_coverage<M>& cov, view<const T> f,
                         std::size_t channels, view<const float> d, pooled_masks<M>& out) {
-  for_each_index(
-      policy, std::size_t{cov.count} * channels,
-      weighted_mean_over_mask<T>{cov.offsets.view(), cov.patch.view(), cov.coverage.view(),
-                                 out.status.view(), out.features.view(), f, channels, d});
+  const auto sums = chunked_partial_sums(
+      policy, csr_bounds{cov.offsets.view()}, cov.count, cov.entries, channels + 1,
+      weighted_feature_term<T>{cov.patch.view(), cov.coverage.view(), out.status.view(), d, f,
+                               channels});
+  for_each_index(policy, std::size_t{cov.count} * channels,
+                 divide_by_weight{ref(sums), channels, out.features.view()});
 }
 
 // Marks mask k zero_feature when it has pixels but its pooled feature has zero length sqv[k].

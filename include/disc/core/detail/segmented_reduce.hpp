@@ -9,6 +9,7 @@
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/csr.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
+#include <disc/core/numeric.hpp>
 
 #include <thrust/iterator/counting_iterator.h>
 #include <thrust/iterator/transform_iterator.h>
@@ -125,6 +126,96 @@ void reduce_rows(const P& policy, std::size_t cols, F f, view<T> out, T empty = 
     buffer<std::uint32_t, memory_space_t<P>> keys(policy, out.size());
     reduce_runs(policy, out.size() * cols, row_of_element{cols}, f, op, keys.view(), out);
   }
+}
+
+/// Elements per partial sum of chunked_partial_sums: loops short enough that the chunks of the
+/// longest segment finish with the rest.
+inline constexpr std::size_t column_chunk = 32;
+
+/// chunks[s] = the chunks of segment s, 0 for the entry past the last (scanned into offsets).
+template <class Bounds>
+struct write_chunk_count {
+  Bounds bounds;
+  std::size_t segments;
+  view<std::uint32_t> chunks;
+  DISC_HD void operator()(std::size_t s) const {
+    chunks[s] = s < segments ? static_cast<std::uint32_t>(
+                    (bounds.end(s) - bounds.begin(s) + column_chunk - 1) / column_chunk)
+                             : 0u;
+  }
+};
+
+/// partial[j * columns + c] = the sum of term(s, i, c) over chunk j's elements i, in element
+/// order; chunk j is the (j - offsets[s])-th of segment s. Threads past the last chunk do nothing
+/// (the partial buffer is sized by a bound, so no count goes back to the host).
+template <class Bounds, class Term>
+struct write_chunk_partial {
+  Bounds bounds;
+  view<const std::uint32_t> offsets;
+  Term term;
+  std::size_t columns;
+  view<float> partial;
+  DISC_HD void operator()(std::size_t i) const {
+    const std::size_t j = i / columns, c = i % columns;
+    if (j >= offsets[offsets.size() - 1]) return;
+    const std::uint32_t s = segment_of(offsets, static_cast<std::int64_t>(j));
+    const std::size_t b = bounds.begin(s) + (j - offsets[s]) * column_chunk;
+    const std::size_t e = b + column_chunk < bounds.end(s) ? b + column_chunk : bounds.end(s);
+    float sum = 0.0f;
+    for (std::size_t t = b; t < e; ++t)
+      sum += term(s, t, c);
+    partial[i] = sum;
+  }
+};
+
+/// Partial sums over chunks of segments, by column (chunked_partial_sums).
+template <memory_space M>
+struct chunk_sums {
+  buffer<std::uint32_t, M> offsets;  ///< segments + 1: the chunks of segment s start at offsets[s]
+  buffer<float, M> partial;          ///< chunk x columns
+  std::size_t columns = 0;
+};
+
+/// The device-callable view of chunk_sums: column totals per segment.
+struct chunk_sums_ref {
+  view<const std::uint32_t> offsets;
+  view<const float> partial;
+  std::size_t columns;
+  /// The sum of column c over segment s: its chunks' partial sums, in chunk order.
+  DISC_HD float total(std::size_t s, std::size_t c) const {
+    float sum = 0.0f;
+    for (std::uint32_t j = offsets[s]; j < offsets[s + 1]; ++j)
+      sum += partial[std::size_t{j} * columns + c];
+    return sum;
+  }
+};
+
+template <memory_space M>
+chunk_sums_ref ref(const chunk_sums<M>& c) {
+  return {c.offsets.view(), c.partial.view(), c.columns};
+}
+
+/// Per-column sums of term(s, i, c) over the elements i of each of `segments` segments
+/// (bounds.begin(s) to bounds.end(s), `total` elements in all), as partial sums over chunks of
+/// column_chunk elements; ref(result).total(s, c) adds a segment's chunks. One thread per
+/// (segment, column) would leave a frame's longest segment to a few long threads; here every
+/// thread walks at most column_chunk elements. The additions have a fixed order, the same on
+/// both backends. Does not block.
+template <class P, class Bounds, class Term>
+chunk_sums<memory_space_t<P>> chunked_partial_sums(const P& policy, Bounds bounds,
+                                                   std::size_t segments, std::size_t total,
+                                                   std::size_t columns, Term term) {
+  using M = memory_space_t<P>;
+  const std::size_t bound = total / column_chunk + segments;  // chunks, at most
+  chunk_sums<M> out{buffer<std::uint32_t, M>(policy, segments + 1),
+                    buffer<float, M>(policy, bound * columns), columns};
+  for_each_index(policy, segments + 1,
+                 write_chunk_count<Bounds>{bounds, segments, out.offsets.view()});
+  exclusive_scan(policy, out.offsets, out.offsets, 0u);
+  for_each_index(policy, bound * columns,
+                 write_chunk_partial<Bounds, Term>{bounds, out.offsets.view(), term, columns,
+                                                   out.partial.view()});
+  return out;
 }
 
 }  // namespace disc::detail

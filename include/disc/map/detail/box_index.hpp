@@ -40,33 +40,44 @@ struct box_levels_ref {
   const std::uint32_t* pending = nullptr;
   std::uint32_t pending_size = 0;
   std::uint32_t levels = 0;
+  std::uint32_t part_bits = 0;  ///< each structure is searched in 2^part_bits parts
   view<const instance_record> rec;
   view<const aabb<float>> queries;
   float margin = 0;
 
-  /// Work items: (query q, structure l) as q * (levels + 1) + l; l == levels is the pending list.
-  DISC_HD std::size_t items() const noexcept { return queries.size() * (levels + 1); }
+  /// Work items: part p of structure l for query q, as (q * (levels + 1) + l) * 2^part_bits + p;
+  /// l == levels is the pending list. A floor's box meets hundreds of instances: split into
+  /// parts, its search no longer holds up a warp of short ones.
+  DISC_HD std::size_t items() const noexcept {
+    return (queries.size() * (levels + 1)) << part_bits;
+  }
+  DISC_HD std::size_t query_of(std::size_t item) const noexcept {
+    return (item >> part_bits) / (levels + 1);
+  }
 
   /// Calls emit(id) for every alive instance whose current box, grown by margin, meets the
-  /// query of `item`, as found in the structure of `item` (an id may come from several).
+  /// query of `item`, as found in the part of the structure of `item` (an id may come from
+  /// several structures, and from one part of each).
   template <class Emit>
   DISC_HD void visit(std::size_t item, Emit&& emit) const {
-    const std::size_t q = item / (levels + 1);
-    const auto l = static_cast<std::uint32_t>(item % (levels + 1));
-    const aabb<float> query = queries[q];
+    const aabb<float> query = queries[query_of(item)];
+    const auto l = static_cast<std::uint32_t>((item >> part_bits) % (levels + 1));
+    const auto part = static_cast<std::uint32_t>(item & ((std::size_t{1} << part_bits) - 1));
     const auto hit = [&](std::uint32_t id) {
       if (rec[id].alive && intersects(inflate(rec[id].box, margin), query)) emit(id);
     };
     if (l == levels) {
-      for (std::uint32_t i = 0; i < pending_size; ++i)
+      for (std::uint32_t i = part; i < pending_size; i += std::uint32_t{1} << part_bits)
         hit(pending[i]);
       return;
     }
     // inflate is monotone, so a node whose grown box misses the query holds no grown leaf that
     // meets it: the same test as the exact one, no rounding gap.
     const std::uint32_t* leaf_ids = ids[l];
-    tree[l].traverse([&](const aabb<float>& b) { return intersects(inflate(b, margin), query); },
-                     [&](std::uint32_t leaf) { hit(leaf_ids[leaf]); });
+    tree[l].traverse_part(
+        part, part_bits,
+        [&](const aabb<float>& b) { return intersects(inflate(b, margin), query); },
+        [&](std::uint32_t leaf) { hit(leaf_ids[leaf]); });
   }
 };
 
@@ -120,7 +131,7 @@ struct emit_candidates {
   view<std::uint64_t> hits;
   DISC_HD void operator()(std::size_t t) const {
     std::uint32_t at = offsets[t];
-    const std::uint64_t q = t / (r.levels + 1);
+    const std::uint64_t q = r.query_of(t);
     r.visit(t, [&](std::uint32_t id) { hits[at++] = std::uint64_t{id} << 32 | q; });
   }
 };
@@ -156,7 +167,9 @@ class box_index {
   template <policy_for<M> P>
   buffer<std::uint64_t, M> candidate_pairs(const P& policy, view<const instance_record> rec,
                                            view<const aabb<float>> queries, float margin) const {
-    const box_levels_ref r = ref(rec, queries, margin);
+    box_levels_ref r = ref(rec, queries, margin);
+    // Parts pay off where threads are many and a warp waits for its longest search.
+    r.part_bits = is_cuda_policy_v<P> ? 5 : 0;
     const std::size_t items = r.items();
     buffer<std::uint32_t, M> offsets(policy, items + 1);
     auto ov = offsets.view();

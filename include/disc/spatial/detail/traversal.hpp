@@ -66,24 +66,30 @@ class lbvh_ref {
   template <class Descend, class F>
   DISC_HD void traverse(Descend&& descend, F&& f) const {
     if (n_ == 0) return;
+    walk(*root_, detail::rope_end, descend, f);
+  }
+
+  /// Part `part` of 2^depth (depth < 32) of `traverse`: the subtree reached from the root by the
+  /// bits of `part`, high bit first (0 left, 1 right); where a leaf ends the path early, the part
+  /// whose remaining bits are 0 takes it. The parts together make the same calls as `traverse`,
+  /// each once, so one long traversal (a large query box) can be spread over 2^depth threads.
+  template <class Descend, class F>
+  DISC_HD void traverse_part(std::uint32_t part, std::uint32_t depth, Descend&& descend,
+                             F&& f) const {
+    if (n_ == 0) return;
     const auto first_leaf = static_cast<std::int32_t>(n_ - 1);
     std::int32_t node = *root_;
-    while (node != detail::rope_end) {
-      const detail::lbvh_node<T>& nd = nodes_[node];
-      if (descend(nd.box)) {
-        if (node < first_leaf) {
-          node = nd.left;
-          continue;
-        }
-        const auto index = static_cast<std::uint32_t>(nd.left);
-        if constexpr (std::is_same_v<decltype(f(index)), bool>) {
-          if (!f(index)) return;
-        } else {
-          f(index);
-        }
+    for (std::uint32_t level = 0; level < depth; ++level) {
+      const std::uint32_t rest = depth - level;  // bits of `part` not yet followed
+      if (node >= first_leaf) {
+        if ((part & ((std::uint32_t{1} << rest) - 1)) != 0) return;
+        break;
       }
-      node = nd.rope;
+      if (!descend(nodes_[node].box)) return;
+      const std::int32_t left = nodes_[node].left;
+      node = (part >> (rest - 1)) & 1 ? nodes_[left].rope : left;
     }
+    walk(node, nodes_[node].rope, descend, f);
   }
 
   /// Calls `f(index)` for every tree box that intersects the closed box `query` (touching counts);
@@ -148,6 +154,28 @@ class lbvh_ref {
   }
 
  private:
+  // The rope traversal from `node` until `end`: the subtree of node when end is its rope.
+  template <class Descend, class F>
+  DISC_HD void walk(std::int32_t node, std::int32_t end, Descend& descend, F& f) const {
+    const auto first_leaf = static_cast<std::int32_t>(n_ - 1);
+    while (node != end) {
+      const detail::lbvh_node<T>& nd = nodes_[node];
+      if (descend(nd.box)) {
+        if (node < first_leaf) {
+          node = nd.left;
+          continue;
+        }
+        const auto index = static_cast<std::uint32_t>(nd.left);
+        if constexpr (std::is_same_v<decltype(f(index)), bool>) {
+          if (!f(index)) return;
+        } else {
+          f(index);
+        }
+      }
+      node = nd.rope;
+    }
+  }
+
   // Offers a leaf to the bounded max-heap of the k best (distance, index) pairs.
   DISC_HD static void offer(std::uint32_t index, T d, std::uint32_t k, std::uint32_t& count,
                             std::uint32_t* idx, T* dist) {

@@ -113,6 +113,17 @@ disc::dbscan_result<disc::memory_space_t<P>> check(const P& policy, const std::v
   for (auto c : want.cluster_count)
     total += static_cast<std::size_t>(c);
   CHECK(got.total_clusters == total);
+  // The unchecked overload (offsets trusted, not copied to the host) gives the same result.
+  auto pv = disc_test::on(policy, pts);
+  auto ov = disc_test::on(policy, offsets);
+  const auto fast =
+      disc::dbscan(policy, disc::unchecked, disc::view<const vec3f>(pv.view()),
+                   disc::view<const std::uint32_t>(ov.view()), eps, min_points, options);
+  CHECK(disc::to_host(policy, fast.labels) == labels);
+  CHECK(disc::to_host(policy, fast.core) == core);
+  CHECK(disc::to_host(policy, fast.kept_cluster) == disc::to_host(policy, got.kept_cluster));
+  CHECK(disc::to_host(policy, fast.dropped) == disc::to_host(policy, got.dropped));
+  CHECK(fast.total_clusters == got.total_clusters);
   return got;
 }
 
@@ -393,6 +404,23 @@ TEMPLATE_TEST_CASE("dbscan errors", "[cluster]", DISC_TEST_POLICIES) {
   bad_offsets({1, 100}, "segment offsets[0] must be 0");
   bad_offsets({0, 60, 50, 100}, "nondecreasing, but entry 2 is 50");
   bad_offsets({0, 99}, "must end at the element count 100");
+  {  // unchecked: no offsets at all is still an error, and so is a bad point
+    const disc::view<const vec3f> pv(d.view());
+    auto none = disc_test::on(policy, std::vector<std::uint32_t>{});
+    require_disc_error(
+        [&] {
+          disc::dbscan(policy, disc::unchecked, pv, disc::view<const std::uint32_t>(none.view()),
+                       0.1f, 3);
+        },
+        "disc::dbscan: segment offsets need n_segments + 1 entries");
+    auto one = disc_test::on(policy, std::vector<std::uint32_t>{0, 100});
+    require_disc_error(
+        [&] {
+          disc::dbscan(policy, disc::unchecked, pv, disc::view<const std::uint32_t>(one.view()),
+                       0.0f, 3);
+        },
+        "disc::dbscan: eps must be");
+  }
   disc::dbscan_options options;
   options.min_keep_fraction = 1.5;
   require_disc_error([&] { disc::dbscan(policy, d, 0.1f, 3, options); }, "min_keep_fraction");

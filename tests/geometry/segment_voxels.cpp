@@ -101,6 +101,19 @@ void check_against_brute_force(const P& policy, const cloud& c, float size, bool
       policy, pts, off,
       use_keep ? disc::view<const std::uint8_t>(keep.view()) : disc::view<const std::uint8_t>{},
       nrm.view(), eye, {size});
+  {  // the unchecked overload (offsets trusted, not copied to the host) gives the same voxels
+    const auto u = disc::voxelize_segments(
+        policy, disc::unchecked, disc::view<const disc::vec3f>(pts.view()),
+        disc::view<const std::uint32_t>(off.view()),
+        use_keep ? disc::view<const std::uint8_t>(keep.view()) : disc::view<const std::uint8_t>{},
+        nrm.view(), eye, {size});
+    REQUIRE(u.segment_count == r.segment_count);
+    REQUIRE(u.skipped_non_finite == r.skipped_non_finite);
+    REQUIRE(disc::to_host(policy, u.offsets) == disc::to_host(policy, r.offsets));
+    REQUIRE(disc::to_host(policy, u.keys) == disc::to_host(policy, r.keys));
+    REQUIRE(disc::to_host(policy, u.counts) == disc::to_host(policy, r.counts));
+    REQUIRE(disc::to_host(policy, u.centroids) == disc::to_host(policy, r.centroids));
+  }
   std::size_t non_finite = 0;
   const auto expected = brute_force(c, size, eye, use_keep, non_finite);
   REQUIRE(r.skipped_non_finite == non_finite);
@@ -199,6 +212,18 @@ TEMPLATE_TEST_CASE("voxelize_segments checks its inputs", "[geometry]", DISC_TES
   disc_test::require_disc_error([&] { run({0, 2}, {1, 1}, 0.1f, {nan, 0, 0}); }, "camera centre");
   disc_test::require_disc_error([&] { run({0, 1}, {1, 1}, 0.1f, {0, 0, 0}); }, "must end at");
   disc_test::require_disc_error([&] { run({}, {1, 1}, 0.1f, {0, 0, 0}); }, "n_segments + 1");
+  {  // unchecked: a missing offsets array and bad sizes are still errors
+    auto none = disc_test::on(policy, std::vector<std::uint32_t>{});
+    auto two = disc_test::on(policy, std::vector<std::uint32_t>{0, 2});
+    auto unchecked = [&](auto& o, float size) {
+      (void)disc::voxelize_segments(
+          policy, disc::unchecked, disc::view<const disc::vec3f>(pts.view()),
+          disc::view<const std::uint32_t>(o.view()), {}, {}, disc::vec3f{0, 0, 0}, {size});
+    };
+    disc_test::require_disc_error([&] { unchecked(none, 0.1f); },
+                                  "disc::voxelize_segments: segment offsets need n_segments + 1");
+    disc_test::require_disc_error([&] { unchecked(two, 0.0f); }, "voxel size");
+  }
   disc_test::require_disc_error(
       [&] {
         run({0, 2}, {1, 1}, 1e-7f, {0, 0, 0});

@@ -80,6 +80,46 @@ void dbscan_label(const P& policy, view<const vec3f> points, view<const std::uin
 
 }  // namespace detail
 
+namespace detail {
+/// dbscan of the segments of valid CSR `offsets` (in the policy's memory): the body of both
+/// overloads, after their offset checks.
+template <class P>
+dbscan_result<memory_space_t<P>> dbscan_segments(const P& policy, view<const vec3f> points,
+                                                 view<const std::uint32_t> offsets, float eps,
+                                                 int min_points, const dbscan_options& options,
+                                                 const char* where) {
+  using M = memory_space_t<P>;
+  const dbscan_census census = checked_census(policy, points, eps, min_points, options, where);
+  const std::size_t n = points.size(), n_seg = offsets.size() - 1;
+  dbscan_result<M> r{buffer<std::int32_t, M>(policy, n),
+                     buffer<std::uint8_t, M>(policy, n),
+                     buffer<std::int32_t, M>(policy, n_seg),
+                     buffer<std::int32_t, M>(policy, n_seg + 1),
+                     buffer<std::int32_t, M>(policy, n_seg),
+                     buffer<std::int32_t, M>(policy, n_seg),
+                     buffer<std::uint8_t, M>(policy, n_seg),
+                     {},
+                     0};
+  buffer<std::uint32_t, M> seg(policy, n);
+  expand_segments(policy, offsets, seg.view());
+  auto sv = seg.view();
+  if (n > 0) {
+    dbscan_label(policy, points, view<const std::uint32_t>(sv), offsets, census, eps,
+                 static_cast<std::uint32_t>(min_points), r);
+  } else {
+    fill(policy, r.cluster_offset, std::int32_t{0});
+  }
+  r.total_clusters =
+      static_cast<std::size_t>(to_host(policy, r.cluster_offset.view().subview(n_seg, 1))[0]);
+  r.cluster_points = buffer<std::int32_t, M>(policy, r.total_clusters);
+  dbscan_summarise(policy, r.labels, seg, offsets, r.cluster_offset, r.total_clusters,
+                   options.min_keep_fraction,
+                   {r.cluster_count.view(), r.kept_cluster.view(), r.kept_points.view(),
+                    r.cluster_points.view(), r.dropped.view()});
+  return r;
+}
+}  // namespace detail
+
 /// Exact DBSCAN of every segment of `points` in one call: segment s is
 /// points[segment_offsets[s], segment_offsets[s + 1]) (CSR: n_segments + 1 nondecreasing integer
 /// offsets from 0 to points.size(), in the policy's memory space); points of different segments
@@ -94,43 +134,28 @@ template <execution_policy P, viewable Points, viewable Offsets>
 requires std::integral<std::remove_const_t<element_t<Offsets>>> dbscan_result<memory_space_t<P>>
 dbscan(const P& policy, Points&& points_arg, Offsets&& offsets_arg, float eps, int min_points,
        dbscan_options options = {}) {
-  using M = memory_space_t<P>;
   constexpr const char* where = "disc::dbscan";
   view<const vec3f> points = as_view(points_arg);
   auto offsets_in = as_view(offsets_arg);
   detail::require_accessible(policy, points, where, "points");
   detail::require_accessible(policy, offsets_in, where, "segment_offsets");
-  const auto host_offsets = detail::checked_offsets(policy, offsets_in, points.size(), where);
-  const detail::dbscan_census census =
-      detail::checked_census(policy, points, eps, min_points, options, where);
-  const std::size_t n = points.size(), n_seg = host_offsets.size() - 1;
-  auto offsets = to_buffer(policy, host_offsets);
-  dbscan_result<M> r{buffer<std::int32_t, M>(policy, n),
-                     buffer<std::uint8_t, M>(policy, n),
-                     buffer<std::int32_t, M>(policy, n_seg),
-                     buffer<std::int32_t, M>(policy, n_seg + 1),
-                     buffer<std::int32_t, M>(policy, n_seg),
-                     buffer<std::int32_t, M>(policy, n_seg),
-                     buffer<std::uint8_t, M>(policy, n_seg),
-                     {},
-                     0};
-  buffer<std::uint32_t, M> seg(policy, n);
-  detail::expand_segments(policy, offsets.view(), seg.view());
-  auto sv = seg.view();
-  if (n > 0) {
-    detail::dbscan_label(policy, points, view<const std::uint32_t>(sv), offsets.view(), census, eps,
-                         static_cast<std::uint32_t>(min_points), r);
-  } else {
-    fill(policy, r.cluster_offset, std::int32_t{0});
-  }
-  r.total_clusters =
-      static_cast<std::size_t>(to_host(policy, r.cluster_offset.view().subview(n_seg, 1))[0]);
-  r.cluster_points = buffer<std::int32_t, M>(policy, r.total_clusters);
-  detail::dbscan_summarise(policy, r.labels, seg, offsets, r.cluster_offset, r.total_clusters,
-                           options.min_keep_fraction,
-                           {r.cluster_count.view(), r.kept_cluster.view(), r.kept_points.view(),
-                            r.cluster_points.view(), r.dropped.view()});
-  return r;
+  const auto offsets =
+      to_buffer(policy, detail::checked_offsets(policy, offsets_in, points.size(), where));
+  return detail::dbscan_segments(policy, points, offsets.view(), eps, min_points, options, where);
+}
+
+/// dbscan of segments whose offsets the caller guarantees (CSR from 0 to points.size(), as
+/// voxelize_segments writes them): no copy of the offsets to the host and back (see
+/// disc::unchecked_t). The points are still checked, since the grid needs their census.
+template <execution_policy P>
+dbscan_result<memory_space_t<P>> dbscan(const P& policy, unchecked_t, view<const vec3f> points,
+                                        view<const std::uint32_t> offsets, float eps,
+                                        int min_points, dbscan_options options = {}) {
+  constexpr const char* where = "disc::dbscan";
+  require(!offsets.empty(), where, "segment offsets need n_segments + 1 entries, got none");
+  detail::require_accessible(policy, points, where, "points");
+  detail::require_accessible(policy, offsets, where, "segment_offsets");
+  return detail::dbscan_segments(policy, points, offsets, eps, min_points, options, where);
 }
 
 /// Exact DBSCAN of one cloud: dbscan with a single segment holding every point.

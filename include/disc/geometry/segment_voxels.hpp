@@ -43,6 +43,56 @@ struct segment_voxel_options {
   float voxel_size = 0.025f;  ///< metres (ConceptGraphs' and BBQ's default)
 };
 
+namespace detail {
+/// The checks of voxelize_segments that need no offsets.
+template <class P>
+void check_voxelize_args(const P& policy, view<const vec3f> points, view<const std::uint8_t> keep,
+                         view<const vec3f> normals, vec3f camera_centre,
+                         const segment_voxel_options& options, const char* where) {
+  const std::size_t n = points.size();
+  require(std::isfinite(options.voxel_size) && options.voxel_size > 0, where,
+          "voxel size must be positive and finite, got " + std::to_string(options.voxel_size));
+  require(
+      keep.empty() || keep.size() == n, where,
+      "keep has " + std::to_string(keep.size()) + " flags for " + std::to_string(n) + " points");
+  require(normals.empty() || normals.size() == n, where,
+          "normals has " + std::to_string(normals.size()) + " entries for " + std::to_string(n)
+              + " points");
+  require(is_finite(camera_centre), where, "camera centre is not finite");
+  require(n < std::numeric_limits<std::uint32_t>::max(), where, "at most 2^32 - 2 points");
+  require_accessible(policy, points, where, "points");
+  require_accessible(policy, keep, where, "keep");
+  require_accessible(policy, normals, where, "normals");
+}
+
+/// voxelize_segments of valid CSR `offsets` (in the policy's memory), after the checks.
+template <class P>
+segment_voxels<memory_space_t<P>> voxelize_checked(const P& policy, view<const vec3f> points,
+                                                   view<const std::uint32_t> offsets,
+                                                   view<const std::uint8_t> keep,
+                                                   view<const vec3f> normals, vec3f camera_centre,
+                                                   const segment_voxel_options& options,
+                                                   const char* where) {
+  using M = memory_space_t<P>;
+  buffer<std::uint32_t, M> seg(policy, points.size());
+  expand_segments(policy, offsets, seg.view());
+  const segment_point_source src{points, seg.view(), keep, normals, options.voxel_size};
+  const point_census c = kept_census(policy, src);
+  if (c.first_out_of_range != ~std::uint64_t(0)) {
+    throw error(where, "point " + std::to_string(c.first_out_of_range)
+                           + " lies outside the voxel key range (coordinates / voxel size beyond "
+                             "[-2^20, 2^20 - 1])");
+  }
+  segment_voxels<M> out;
+  out.segment_count = static_cast<std::uint32_t>(offsets.size() - 1);
+  out.skipped_non_finite = c.non_finite;
+  out.voxel_size = options.voxel_size;
+  finish_segment_voxels(policy, src, sort_segment_points(policy, src, c), camera_centre, out);
+  return out;
+}
+
+}  // namespace detail
+
 /// The voxels of every segment of `points` (CSR: segment s is points[offsets[s], offsets[s + 1])),
 /// skipping points whose `keep` flag is 0 (an empty `keep` keeps all; e.g. the points outside a
 /// segment's largest DBSCAN cluster) and non-finite points (counted). Each voxel gets its point
@@ -57,45 +107,34 @@ requires std::integral<std::remove_const_t<element_t<Offsets>>> segment_voxels<m
 voxelize_segments(const P& policy, Points&& points_arg, Offsets&& offsets_arg,
                   view<const std::uint8_t> keep, view<const vec3f> normals, vec3f camera_centre,
                   segment_voxel_options options = {}) {
-  using M = memory_space_t<P>;
   constexpr const char* where = "disc::voxelize_segments";
   const view<const vec3f> points = as_view(points_arg);
   const auto offsets_in = as_view(offsets_arg);
   const std::size_t n = points.size();
-  require(std::isfinite(options.voxel_size) && options.voxel_size > 0, where,
-          "voxel size must be positive and finite, got " + std::to_string(options.voxel_size));
-  require(
-      keep.empty() || keep.size() == n, where,
-      "keep has " + std::to_string(keep.size()) + " flags for " + std::to_string(n) + " points");
-  require(normals.empty() || normals.size() == n, where,
-          "normals has " + std::to_string(normals.size()) + " entries for " + std::to_string(n)
-              + " points");
-  require(is_finite(camera_centre), where, "camera centre is not finite");
-  require(n < std::numeric_limits<std::uint32_t>::max(), where, "at most 2^32 - 2 points");
+  detail::check_voxelize_args(policy, points, keep, normals, camera_centre, options, where);
   require(!offsets_in.empty(), where, "segment offsets need n_segments + 1 entries, got none");
-  detail::require_accessible(policy, points, where, "points");
   detail::require_accessible(policy, offsets_in, where, "segment offsets");
-  detail::require_accessible(policy, keep, where, "keep");
-  detail::require_accessible(policy, normals, where, "normals");
-  const std::vector<std::uint32_t> host_offsets =
-      detail::checked_offsets(policy, offsets_in, n, where);
-  const std::size_t segments = host_offsets.size() - 1;
-  buffer<std::uint32_t, M> seg(policy, n);
-  detail::expand_segments(policy, to_buffer(policy, host_offsets).view(), seg.view());
-  const detail::segment_point_source src{points, seg.view(), keep, normals, options.voxel_size};
-  const detail::point_census c = detail::kept_census(policy, src);
-  if (c.first_out_of_range != ~std::uint64_t(0)) {
-    throw error(where, "point " + std::to_string(c.first_out_of_range)
-                           + " lies outside the voxel key range (coordinates / voxel size beyond "
-                             "[-2^20, 2^20 - 1])");
-  }
-  segment_voxels<M> out;
-  out.segment_count = static_cast<std::uint32_t>(segments);
-  out.skipped_non_finite = c.non_finite;
-  out.voxel_size = options.voxel_size;
-  detail::finish_segment_voxels(policy, src, detail::sort_segment_points(policy, src, c),
-                                camera_centre, out);
-  return out;
+  const auto offsets = to_buffer(policy, detail::checked_offsets(policy, offsets_in, n, where));
+  return detail::voxelize_checked(policy, points, offsets.view(), keep, normals, camera_centre,
+                                  options, where);
+}
+
+/// voxelize_segments of offsets the caller guarantees (CSR from 0 to points.size(), as
+/// backproject_segments writes them): no copy of the offsets to the host and back (see
+/// disc::unchecked_t). Every other check stays.
+template <execution_policy P>
+segment_voxels<memory_space_t<P>> voxelize_segments(const P& policy, unchecked_t,
+                                                    view<const vec3f> points,
+                                                    view<const std::uint32_t> offsets,
+                                                    view<const std::uint8_t> keep,
+                                                    view<const vec3f> normals, vec3f camera_centre,
+                                                    segment_voxel_options options = {}) {
+  constexpr const char* where = "disc::voxelize_segments";
+  detail::check_voxelize_args(policy, points, keep, normals, camera_centre, options, where);
+  require(!offsets.empty(), where, "segment offsets need n_segments + 1 entries, got none");
+  detail::require_accessible(policy, offsets, where, "segment offsets");
+  return detail::voxelize_checked(policy, points, offsets, keep, normals, camera_centre, options,
+                                  where);
 }
 
 }  // namespace disc

@@ -141,11 +141,15 @@ frontend_result<memory_space_t<P>> run_frontend(const P& policy, const pinhole_c
   r.points = backproject_segments(policy, camera, depth, camera_to_world, masks, r.filtered,
                                   backproject_options{config.stride});
   const auto normals = detail::point_normals(policy, camera, depth, pose, r.points);
-  r.voxels = voxelize_segments(policy, r.points.points, r.points.offsets, {}, normals.view(),
-                               pose.translation(), segment_voxel_options{config.voxel_size});
+  // The offsets come from backproject_segments and voxelize_segments: valid CSR, so neither
+  // stage copies them to the host to check them.
+  r.voxels = voxelize_segments(policy, unchecked, r.points.points.view(), r.points.offsets.view(),
+                               {}, normals.view(), pose.translation(),
+                               segment_voxel_options{config.voxel_size});
   if (config.denoise && r.voxels.size() > 0) {
-    const auto db = dbscan(policy, r.voxels.centroids, r.voxels.offsets, config.dbscan_eps,
-                           config.dbscan_min_points, dbscan_options{config.min_keep_fraction});
+    const auto db = dbscan(policy, unchecked, r.voxels.centroids.view(), r.voxels.offsets.view(),
+                           config.dbscan_eps, config.dbscan_min_points,
+                           dbscan_options{config.min_keep_fraction});
     buffer<std::uint8_t, M> keep(policy, r.voxels.size());
     detail::largest_cluster_flags(policy, db, r.voxels.offsets.view(), keep.view());
     r.noise_voxels = detail::compact_segment_voxels(policy, r.voxels, keep.view());

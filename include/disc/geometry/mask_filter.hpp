@@ -143,22 +143,37 @@ struct mask_stats_kernel {
   }
 };
 
+/// The statistics of every mask; bad[0] (one value, in the policy's memory) counts the labels
+/// outside [0, count], which the kernel skips. Does not block.
+template <execution_policy P>
+buffer<mask_stats, memory_space_t<P>> mask_stats_counting(const P& policy, const frame_masks& masks,
+                                                          const depth_view& depth,
+                                                          view<std::uint32_t> bad) {
+  buffer<mask_stats, memory_space_t<P>> stats(policy, masks.count);
+  fill(policy, stats, mask_stats{});
+  fill(policy, bad, 0u);
+  const std::size_t n = masks.element_count();
+  const std::size_t chunks = (n + mask_stats_kernel::chunk - 1) / mask_stats_kernel::chunk;
+  for_each_index(policy, chunks, mask_stats_kernel{masks, depth, stats.view(), bad});
+  return stats;
+}
+
+/// Throws unless none of the masks' labels was out of range (bad_count of mask_stats_counting).
+inline void require_labels_in_range(std::uint32_t bad_count, const frame_masks& masks,
+                                    std::string_view where) {
+  require(
+      bad_count == 0, where,
+      std::to_string(bad_count) + " labels lie outside [0, " + std::to_string(masks.count) + "]");
+}
+
 template <execution_policy P>
 buffer<mask_stats, memory_space_t<P>> mask_stats_unchecked(const P& policy,
                                                            const frame_masks& masks,
                                                            const depth_view& depth,
                                                            std::string_view where) {
-  buffer<mask_stats, memory_space_t<P>> stats(policy, masks.count);
   buffer<std::uint32_t, memory_space_t<P>> bad(policy, 1);
-  fill(policy, stats, mask_stats{});
-  fill(policy, bad, 0u);
-  const std::size_t n = masks.element_count();
-  const std::size_t chunks = (n + mask_stats_kernel::chunk - 1) / mask_stats_kernel::chunk;
-  for_each_index(policy, chunks, mask_stats_kernel{masks, depth, stats.view(), bad.view()});
-  const std::uint32_t bad_count = to_host(policy, bad)[0];
-  require(
-      bad_count == 0, where,
-      std::to_string(bad_count) + " labels lie outside [0, " + std::to_string(masks.count) + "]");
+  auto stats = mask_stats_counting(policy, masks, depth, bad.view());
+  require_labels_in_range(to_host(policy, bad)[0], masks, where);
   return stats;
 }
 
@@ -197,12 +212,6 @@ struct classify_each_mask {
   }
 };
 
-/// Whether mask k is kept.
-struct is_kept_mask {
-  view<const mask_verdict> verdicts;
-  DISC_HD bool operator()(std::uint32_t k) const { return verdicts[k] == mask_verdict::kept; }
-};
-
 /// Overwrites the segment number of every dropped mask k with no_segment.
 template <memory_space M>
 struct mark_dropped_mask {
@@ -231,22 +240,27 @@ mask_filter_result<memory_space_t<P>> filter_masks(const P& policy, const pinhol
   detail::validate_depth(policy, camera, depth, where);
   detail::validate_masks(policy, camera, masks, where);
   mask_filter_result<M> r;
-  r.stats = detail::mask_stats_unchecked(policy, masks, depth, where);
+  // Out-of-range labels are skipped by the statistics kernel, so their check can wait for the
+  // one round trip below: the verdicts come back, and the kept list is read off them.
+  buffer<std::uint32_t, M> bad(policy, 1);
+  r.stats = detail::mask_stats_counting(policy, masks, depth, bad.view());
   const std::uint32_t n = masks.count;
   r.verdicts = buffer<mask_verdict, M>(policy, n);
   r.segment_of_mask = buffer<std::uint32_t, M>(policy, n);
-  r.kept = buffer<std::uint32_t, M>(policy, n);
   auto flags = r.segment_of_mask.view();
   for_each_index(policy, n,
                  detail::classify_each_mask{masks.confidence, r.stats.view(), config,
                                             static_cast<double>(camera.pixel_count()),
                                             r.verdicts.view(), flags});
-  r.kept_count = static_cast<std::uint32_t>(
-      select_indices(policy, n, r.kept, detail::is_kept_mask{r.verdicts.view()}));
-  r.kept.resize(policy, r.kept_count);
   exclusive_scan(policy, flags, flags, 0u);
   for_each_index(policy, n, detail::mark_dropped_mask<M>{r.verdicts.view(), flags});
   r.host_verdicts = to_host(policy, r.verdicts);
+  detail::require_labels_in_range(to_host(policy, bad)[0], masks, where);
+  std::vector<std::uint32_t> kept;
+  for (std::uint32_t k = 0; k < n; ++k)
+    if (r.host_verdicts[k] == mask_verdict::kept) kept.push_back(k);
+  r.kept_count = static_cast<std::uint32_t>(kept.size());
+  r.kept = to_buffer(policy, kept);
   return r;
 }
 

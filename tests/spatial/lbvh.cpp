@@ -330,15 +330,17 @@ TEMPLATE_TEST_CASE("lbvh_ref traverse_part: the parts make traverse's hits, each
                    DISC_TEST_POLICIES) {
   auto policy = disc_test::make_policy<TestType>();
   using M = disc::memory_space_t<TestType>;
-  const auto queries = make_scene<float>(scene::uniform, 60, 41);
+  auto queries = make_scene<float>(scene::uniform, 60, 41);
+  queries.push_back({{-1e3f, -1e3f, -1e3f}, {1e3f, 1e3f, 1e3f}});
   auto q = disc::to_buffer(policy, queries);
   // Sizes where a path meets a leaf before `depth` bits (0-3 boxes), odd sizes, one large tree;
-  // depths past the tree's height, and a query box that holds everything.
+  // depths past the small trees' height; the last query holds every box.
   for (const std::size_t n : {0, 1, 2, 3, 17, 1000}) {
     for (const auto s : {scene::uniform, scene::identical, scene::nested}) {
       const auto boxes = make_scene<float>(s, n, 40 + n);
       disc::lbvh<float, M> tree(policy, disc::to_buffer(policy, boxes));
-      for (const std::uint32_t depth : {0u, 1u, 3u, 5u, 12u}) {
+      for (const std::uint32_t depth : {0u, 1u, 3u, 5u, 9u, 12u}) {
+        if (depth == 12 && n > 17) continue;  // past the small trees' height; 4096 parts
         CAPTURE(n, name(s), depth);
         const std::uint32_t parts = 1u << depth;
         const std::size_t items = queries.size() * parts;

@@ -73,6 +73,7 @@ class lbvh_ref {
   /// bits of `part`, high bit first (0 left, 1 right); where a leaf ends the path early, the part
   /// whose remaining bits are 0 takes it. The parts together make the same calls as `traverse`,
   /// each once, so one long traversal (a large query box) can be spread over 2^depth threads.
+  /// An `f` that returns false ends only its own part.
   template <class Descend, class F>
   DISC_HD void traverse_part(std::uint32_t part, std::uint32_t depth, Descend&& descend,
                              F&& f) const {

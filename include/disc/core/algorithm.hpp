@@ -8,15 +8,17 @@
 
 #include <disc/core/detail/checks.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
+#include <disc/core/detail/value_calls.hpp>
 #include <disc/core/execution.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/core/view.hpp>
 
 #include <thrust/copy.h>
-#include <thrust/count.h>
 #include <thrust/fill.h>
 #include <thrust/for_each.h>
 #include <thrust/gather.h>
 #include <thrust/iterator/counting_iterator.h>
+#include <thrust/iterator/transform_iterator.h>
 #include <thrust/scatter.h>
 #include <thrust/sequence.h>
 #include <thrust/transform.h>
@@ -113,10 +115,7 @@ std::size_t copy_if(const P& policy, In&& in_arg, Out&& out_arg, Pred pred) {
   auto out = as_view(out_arg);
   detail::require_capacity(in.size(), out.size(), "disc::copy_if", "out");
   if (in.empty()) return 0;
-  return detail::with_thrust(policy, "disc::copy_if", [&](auto&& tp) {
-    return static_cast<std::size_t>(thrust::copy_if(tp, in.begin(), in.end(), out.begin(), pred)
-                                    - out.begin());
-  });
+  return detail::select_range(policy, "disc::copy_if", in.begin(), in.size(), out.begin(), pred);
 }
 
 /// Copies, in order, in[i] where pred(stencil[i]) to the front of `out`; returns how many.
@@ -128,11 +127,8 @@ std::size_t copy_if(const P& policy, In&& in_arg, Stencil&& stencil_arg, Out&& o
   detail::require_equal_sizes(in.size(), stencil.size(), "disc::copy_if", "in", "stencil");
   detail::require_capacity(in.size(), out.size(), "disc::copy_if", "out");
   if (in.empty()) return 0;
-  return detail::with_thrust(policy, "disc::copy_if", [&](auto&& tp) {
-    return static_cast<std::size_t>(
-        thrust::copy_if(tp, in.begin(), in.end(), stencil.begin(), out.begin(), pred)
-        - out.begin());
-  });
+  return detail::select_flagged_range(policy, "disc::copy_if", in.begin(), stencil.begin(),
+                                      in.size(), out.begin(), pred);
 }
 
 /// Compaction of an index range: writes, ascending, every i in [0, n) with pred(i) to `out`
@@ -143,12 +139,8 @@ std::size_t select_indices(const P& policy, std::size_t n, Out&& out_arg, Pred p
   auto out = as_view(out_arg);
   detail::require_capacity(n, out.size(), "disc::select_indices", "out");
   if (n == 0) return 0;
-  return detail::with_thrust(policy, "disc::select_indices", [&](auto&& tp) {
-    thrust::counting_iterator<I> first(0);
-    return static_cast<std::size_t>(
-        thrust::copy_if(tp, first, first + static_cast<std::ptrdiff_t>(n), out.begin(), pred)
-        - out.begin());
-  });
+  return detail::select_range(policy, "disc::select_indices", thrust::counting_iterator<I>(0), n,
+                              out.begin(), pred);
 }
 
 /// The number of elements with pred(x) true. Blocks until it is known.
@@ -156,9 +148,8 @@ template <execution_policy P, viewable In, class Pred>
 std::size_t count_if(const P& policy, In&& in_arg, Pred pred) {
   auto in = as_view(in_arg);
   if (in.empty()) return 0;
-  return detail::with_thrust(policy, "disc::count_if", [&](auto&& tp) {
-    return static_cast<std::size_t>(thrust::count_if(tp, in.begin(), in.end(), pred));
-  });
+  auto counts = thrust::make_transform_iterator(in.begin(), detail::count_of<Pred>{pred});
+  return detail::reduce_range(policy, "disc::count_if", counts, in.size(), std::size_t{0}, plus{});
 }
 
 }  // namespace disc

@@ -7,6 +7,7 @@
 
 #include <disc/core/detail/checks.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
+#include <disc/core/detail/value_calls.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/view.hpp>
 
@@ -25,19 +26,15 @@ template <execution_policy P, viewable In, class T, class Op = plus>
 T reduce(const P& policy, In&& in_arg, T init, Op op = {}) {
   auto in = as_view(in_arg);
   if (in.empty()) return init;
-  return detail::with_thrust(policy, "disc::reduce", [&](auto&& tp) {
-    return thrust::reduce(tp, in.begin(), in.end(), init, op);
-  });
+  return detail::reduce_range(policy, "disc::reduce", in.begin(), in.size(), init, op);
 }
 
 /// op-reduction of f(i) for i in [0, n) starting from `init`. Blocks until the result is known.
 template <execution_policy P, class F, class T, class Op = plus>
 T transform_reduce(const P& policy, std::size_t n, F f, T init, Op op = {}) {
   if (n == 0) return init;
-  return detail::with_thrust(policy, "disc::transform_reduce", [&](auto&& tp) {
-    auto first = thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), f);
-    return thrust::reduce(tp, first, first + static_cast<std::ptrdiff_t>(n), init, op);
-  });
+  auto first = thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), f);
+  return detail::reduce_range(policy, "disc::transform_reduce", first, n, init, op);
 }
 
 /// out[i] = in[0] op ... op in[i]. `in` and `out` have equal sizes and may be the same view.

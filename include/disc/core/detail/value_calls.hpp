@@ -1,0 +1,117 @@
+// The bulk calls that hand one value back to the host (reductions, counts of a compaction), on
+// both backends. The host runs Thrust's OpenMP system. On CUDA, CUB is called directly: through
+// Thrust each such call synchronised the stream twice and made 25-53 runtime calls (launch
+// set-up, error polls); CUB needs its launches, one copy of the result and one synchronisation
+// (bench/support/trace_primitives.cpp; docs/benchmarks.md, session 15).
+#pragma once
+
+#include <disc/core/buffer.hpp>
+#include <disc/core/detail/thrust_policy.hpp>
+
+#include <thrust/copy.h>
+#include <thrust/reduce.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#if DISC_HAS_CUDA
+#include <cub/device/device_reduce.cuh>
+#include <cub/device/device_select.cuh>
+#endif
+
+namespace disc::detail {
+
+/// 1 for an element with pred(x), else 0: count_if as a reduction.
+template <class Pred>
+struct count_of {
+  Pred pred;
+  template <class X>
+  DISC_HD std::size_t operator()(const X& x) const {
+    return pred(x) ? 1 : 0;
+  }
+};
+
+#if DISC_HAS_CUDA
+/// Runs a CUB algorithm `run(temp, temp_bytes, result)` that leaves one value of type R in device
+/// memory, and returns it: the size query and the run share one block of the policy's memory,
+/// then one copy back and one synchronisation.
+template <class R, class Run>
+R cub_value(const cuda& policy, std::string_view where, std::string_view call, Run run) {
+  std::size_t temp_bytes = 0;
+  check_cuda(run(nullptr, temp_bytes, static_cast<R*>(nullptr)), where, call);
+  constexpr std::size_t head = 256;  // keeps CUB's temporaries 256-byte aligned
+  buffer<unsigned char, device_memory> scratch(policy, head + temp_bytes);
+  R* result = reinterpret_cast<R*>(scratch.data());
+  check_cuda(run(scratch.data() + head, temp_bytes, result), where, call);
+  R value{};
+  check_cuda(cudaMemcpyAsync(&value, result, sizeof(R), cudaMemcpyDeviceToHost, policy.stream()),
+             where, "cudaMemcpyAsync");
+  check_cuda(cudaStreamSynchronize(policy.stream()), where, "cudaStreamSynchronize");
+  return value;
+}
+#endif
+
+/// op-reduction of [first, first + n) from `init`.
+template <class It, class T, class Op>
+T reduce_range(const host& policy, std::string_view where, It first, std::size_t n, T init, Op op) {
+  return with_thrust(policy, where, [&](auto&& tp) {
+    return thrust::reduce(tp, first, first + static_cast<std::ptrdiff_t>(n), init, op);
+  });
+}
+
+/// Writes, in order, the elements x of [first, first + n) with pred(x) to `out` and returns how
+/// many.
+template <class It, class Out, class Pred>
+std::size_t select_range(const host& policy, std::string_view where, It first, std::size_t n,
+                         Out out, Pred pred) {
+  return with_thrust(policy, where, [&](auto&& tp) {
+    return static_cast<std::size_t>(
+        thrust::copy_if(tp, first, first + static_cast<std::ptrdiff_t>(n), out, pred) - out);
+  });
+}
+
+/// Writes, in order, first[i] for the i in [0, n) with pred(flags[i]) to `out`; returns how
+/// many.
+template <class It, class Flags, class Out, class Pred>
+std::size_t select_flagged_range(const host& policy, std::string_view where, It first, Flags flags,
+                                 std::size_t n, Out out, Pred pred) {
+  return with_thrust(policy, where, [&](auto&& tp) {
+    return static_cast<std::size_t>(
+        thrust::copy_if(tp, first, first + static_cast<std::ptrdiff_t>(n), flags, out, pred) - out);
+  });
+}
+
+#if DISC_HAS_CUDA
+template <class It, class T, class Op>
+T reduce_range(const cuda& policy, std::string_view where, It first, std::size_t n, T init, Op op) {
+  return cub_value<T>(
+      policy, where, "cub::DeviceReduce::Reduce", [&](void* temp, std::size_t& bytes, T* result) {
+        return cub::DeviceReduce::Reduce(temp, bytes, first, result, n, op, init, policy.stream());
+      });
+}
+
+template <class It, class Out, class Pred>
+std::size_t select_range(const cuda& policy, std::string_view where, It first, std::size_t n,
+                         Out out, Pred pred) {
+  return static_cast<std::size_t>(cub_value<std::int64_t>(
+      policy, where, "cub::DeviceSelect::If",
+      [&](void* temp, std::size_t& bytes, std::int64_t* count) {
+        return cub::DeviceSelect::If(temp, bytes, first, out, count, static_cast<std::int64_t>(n),
+                                     pred, policy.stream());
+      }));
+}
+
+template <class It, class Flags, class Out, class Pred>
+std::size_t select_flagged_range(const cuda& policy, std::string_view where, It first, Flags flags,
+                                 std::size_t n, Out out, Pred pred) {
+  return static_cast<std::size_t>(cub_value<std::int64_t>(
+      policy, where, "cub::DeviceSelect::FlaggedIf",
+      [&](void* temp, std::size_t& bytes, std::int64_t* count) {
+        return cub::DeviceSelect::FlaggedIf(temp, bytes, first, flags, out, count,
+                                            static_cast<std::int64_t>(n), pred, policy.stream());
+      }));
+}
+#endif
+
+}  // namespace disc::detail

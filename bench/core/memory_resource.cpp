@@ -36,9 +36,13 @@ void caching(benchmark::State& state) {
 }
 
 BENCHMARK(async_pool)
-    ->Name("memory_resource/alloc_free_pairs/async_pool")
+    ->Name("memory_resource/8_alloc_free_pairs/async_pool")
+    ->Iterations(20'000)
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK(caching)->Name("memory_resource/alloc_free_pairs/caching")->Unit(benchmark::kMicrosecond);
+BENCHMARK(caching)
+    ->Name("memory_resource/8_alloc_free_pairs/caching")
+    ->Iterations(20'000)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace core_memory_resource_bench
 #endif

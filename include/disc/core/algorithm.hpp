@@ -14,26 +14,87 @@
 #include <disc/core/view.hpp>
 
 #include <thrust/copy.h>
-#include <thrust/fill.h>
 #include <thrust/for_each.h>
-#include <thrust/gather.h>
 #include <thrust/iterator/counting_iterator.h>
 #include <thrust/iterator/transform_iterator.h>
-#include <thrust/scatter.h>
-#include <thrust/sequence.h>
-#include <thrust/transform.h>
 
 #include <cstddef>
+#include <string_view>
 
 namespace disc {
+
+namespace detail {
+
+/// The host runs parallel loops through Thrust's OpenMP system.
+template <class F>
+void launch_for_each(const host& policy, std::size_t n, F f, std::string_view where) {
+  with_thrust(policy, where, [&](auto&& tp) {
+    thrust::for_each_n(tp, thrust::counting_iterator<std::size_t>(0), n, f);
+  });
+}
+
+#if DISC_HAS_CUDA
+template <class F>
+__global__ void for_each_index_kernel(std::size_t n, F f) {
+  const std::size_t stride = std::size_t{gridDim.x} * blockDim.x;
+  for (std::size_t i = std::size_t{blockIdx.x} * blockDim.x + threadIdx.x; i < n; i += stride)
+    f(i);
+}
+
+/// On CUDA a parallel loop is one kernel launch: through Thrust and CUB each launch made ten more
+/// runtime calls (device and error queries), and a frame makes hundreds of launches that its CPU
+/// time is bound by (bench/core/launch.cpp, docs/benchmarks.md).
+template <class F>
+void launch_for_each(const cuda& policy, std::size_t n, F f, std::string_view where) {
+  constexpr unsigned block = 256;
+  const std::size_t blocks = (n + block - 1) / block;
+  const auto grid = static_cast<unsigned>(blocks < (1u << 30) ? blocks : (1u << 30));
+  for_each_index_kernel<<<grid, block, 0, policy.stream()>>>(n, f);
+  check_cuda(cudaGetLastError(), where, "kernel launch");
+}
+#endif
+
+template <class In, class Out, class F>
+struct transform_element {
+  In in;
+  Out out;
+  F f;
+  DISC_HD void operator()(std::size_t i) const { out[i] = f(in[i]); }
+};
+template <class Out, class T>
+struct fill_element {
+  Out out;
+  T value;
+  DISC_HD void operator()(std::size_t i) const { out[i] = value; }
+};
+template <class Out, class T>
+struct sequence_element {
+  Out out;
+  T start, step;
+  DISC_HD void operator()(std::size_t i) const { out[i] = start + step * static_cast<T>(i); }
+};
+template <class Map, class In, class Out>
+struct gather_element {
+  Map map;
+  In in;
+  Out out;
+  DISC_HD void operator()(std::size_t i) const { out[i] = in[map[i]]; }
+};
+template <class In, class Map, class Out>
+struct scatter_element {
+  In in;
+  Map map;
+  Out out;
+  DISC_HD void operator()(std::size_t i) const { out[map[i]] = in[i]; }
+};
+
+}  // namespace detail
 
 /// Calls `f(i)` for every i in [0, n), in parallel and in no particular order.
 template <execution_policy P, class F>
 void for_each_index(const P& policy, std::size_t n, F f) {
   if (n == 0) return;
-  detail::with_thrust(policy, "disc::for_each_index", [&](auto&& tp) {
-    thrust::for_each_n(tp, thrust::counting_iterator<std::size_t>(0), n, f);
-  });
+  detail::launch_for_each(policy, n, f, "disc::for_each_index");
 }
 
 /// out[i] = f(in[i]). `in` and `out` have equal sizes and may be the same view.
@@ -43,9 +104,9 @@ void transform(const P& policy, In&& in_arg, Out&& out_arg, F f) {
   auto out = as_view(out_arg);
   detail::require_equal_sizes(in.size(), out.size(), "disc::transform", "in", "out");
   if (in.empty()) return;
-  detail::with_thrust(policy, "disc::transform", [&](auto&& tp) {
-    thrust::transform(tp, in.begin(), in.end(), out.begin(), f);
-  });
+  detail::launch_for_each(policy, in.size(),
+                          detail::transform_element<decltype(in), decltype(out), F>{in, out, f},
+                          "disc::transform");
 }
 
 /// out[i] = value for every element.
@@ -53,8 +114,9 @@ template <execution_policy P, viewable Out>
 void fill(const P& policy, Out&& out_arg, const std::remove_const_t<element_t<Out>>& value) {
   auto out = as_view(out_arg);
   if (out.empty()) return;
-  detail::with_thrust(policy, "disc::fill",
-                      [&](auto&& tp) { thrust::fill(tp, out.begin(), out.end(), value); });
+  using T = std::remove_const_t<element_t<Out>>;
+  detail::launch_for_each(policy, out.size(), detail::fill_element<decltype(out), T>{out, value},
+                          "disc::fill");
 }
 
 /// out[i] = start + i * step.
@@ -62,9 +124,9 @@ template <execution_policy P, viewable Out, class T = element_t<Out>>
 void sequence(const P& policy, Out&& out_arg, T start = T(0), T step = T(1)) {
   auto out = as_view(out_arg);
   if (out.empty()) return;
-  detail::with_thrust(policy, "disc::sequence", [&](auto&& tp) {
-    thrust::sequence(tp, out.begin(), out.end(), start, step);
-  });
+  detail::launch_for_each(policy, out.size(),
+                          detail::sequence_element<decltype(out), T>{out, start, step},
+                          "disc::sequence");
 }
 
 /// dst[i] = src[i]; both views are in the policy's memory space and have equal sizes. For copies
@@ -88,9 +150,10 @@ void gather(const P& policy, Map&& map_arg, In&& in_arg, Out&& out_arg) {
   auto out = as_view(out_arg);
   detail::require_equal_sizes(map.size(), out.size(), "disc::gather", "map", "out");
   if (map.empty()) return;
-  detail::with_thrust(policy, "disc::gather", [&](auto&& tp) {
-    thrust::gather(tp, map.begin(), map.end(), in.begin(), out.begin());
-  });
+  detail::launch_for_each(
+      policy, map.size(),
+      detail::gather_element<decltype(map), decltype(in), decltype(out)>{map, in, out},
+      "disc::gather");
 }
 
 /// out[map[i]] = in[i]. `map` and `in` have equal sizes; map entries are < out.size() and
@@ -102,9 +165,10 @@ void scatter(const P& policy, In&& in_arg, Map&& map_arg, Out&& out_arg) {
   auto out = as_view(out_arg);
   detail::require_equal_sizes(in.size(), map.size(), "disc::scatter", "in", "map");
   if (in.empty()) return;
-  detail::with_thrust(policy, "disc::scatter", [&](auto&& tp) {
-    thrust::scatter(tp, in.begin(), in.end(), map.begin(), out.begin());
-  });
+  detail::launch_for_each(
+      policy, in.size(),
+      detail::scatter_element<decltype(in), decltype(map), decltype(out)>{in, map, out},
+      "disc::scatter");
 }
 
 /// Copies, in order, the elements with pred(x) true to the front of `out` and returns how many.

@@ -1,8 +1,8 @@
 // The bulk calls that hand one value back to the host (reductions, counts of a compaction), on
 // both backends. The host runs Thrust's OpenMP system. On CUDA, CUB is called directly: through
-// Thrust each such call synchronised the stream twice and made 25-53 runtime calls (launch
-// set-up, error polls); CUB needs its launches, one copy of the result and one synchronisation
-// (bench/support/trace_primitives.cpp; docs/benchmarks.md, session 15).
+// Thrust each such call synchronised the stream twice and made 44-53 runtime calls (launch
+// set-up, error polls); through CUB it makes 33-38, with one copy of the result and one
+// synchronisation (bench/support/trace_primitives.cpp; docs/benchmarks.md, session 15).
 #pragma once
 
 #include <disc/core/buffer.hpp>
@@ -34,8 +34,8 @@ struct count_of {
 
 #if DISC_HAS_CUDA
 /// Runs a CUB algorithm `run(temp, temp_bytes, result)` that leaves one value of type R in device
-/// memory, and returns it: the size query and the run share one block of the policy's memory,
-/// then one copy back and one synchronisation.
+/// memory, and returns it: CUB's temporaries and the result share one block of the policy's
+/// memory, then one copy back and one synchronisation.
 template <class R, class Run>
 R cub_value(const cuda& policy, std::string_view where, std::string_view call, Run run) {
   std::size_t temp_bytes = 0;

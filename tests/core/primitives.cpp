@@ -1,6 +1,8 @@
 // The bulk primitives against the std algorithms, on adversarial sizes, for every policy.
 #include "../support/test_support.hpp"
 
+#include <disc/core/detail/sort_bits.hpp>
+
 #include <algorithm>
 #include <limits>
 #include <numeric>
@@ -134,6 +136,50 @@ TEMPLATE_TEST_CASE("sort and stable sort_by_key match std::stable_sort", "[core]
     disc::sort(policy, k2);
     std::sort(keys.begin(), keys.end());
     REQUIRE(disc::to_host(policy, k2) == keys);
+  }
+}
+
+TEMPLATE_TEST_CASE("low-bit radix sorts match std::stable_sort on keys that fit", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  // Widths at, below and across the 8-bit digits (an odd pass count leaves CUB's result in the
+  // alternate buffer), up to the full key; keys span [0, 2^bits) with both ends present.
+  for (int bits : {1, 7, 8, 9, 17, 24, 33, 44, 63, 64}) {
+    for (std::size_t n : adversarial_sizes()) {
+      CAPTURE(bits, n);
+      const std::uint64_t top = bits == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << bits) - 1;
+      // Few distinct keys when n is large, so stability is exercised.
+      auto keys = random_integers<std::uint64_t>(n, 31 * n + bits, 0, std::min(top, n / 4 + 1));
+      if (n > 2) {
+        keys[0] = top;
+        keys[n / 2] = 0;
+      }
+      REQUIRE(disc::detail::key_bits_for(top) == bits);
+      std::vector<std::uint32_t> values(n);
+      std::iota(values.begin(), values.end(), 0u);
+      auto k = disc::to_buffer(policy, keys);
+      auto v = disc::to_buffer(policy, values);
+      disc::detail::sort_by_key_bits(policy, k.view(), v.view(), bits);
+      std::vector<std::uint32_t> want(n);
+      std::iota(want.begin(), want.end(), 0u);
+      std::stable_sort(want.begin(), want.end(),
+                       [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+      REQUIRE(disc::to_host(policy, v) == want);
+      auto sorted = keys;
+      std::sort(sorted.begin(), sorted.end());
+      REQUIRE(disc::to_host(policy, k) == sorted);
+
+      // 32-bit keys only (keys of up to 32 bits, the low half of wider ones).
+      const int small_bits = std::min(bits, 32);
+      const std::uint32_t mask = small_bits == 32 ? ~0u : (1u << small_bits) - 1;
+      std::vector<std::uint32_t> small(n);
+      for (std::size_t i = 0; i < n; ++i)
+        small[i] = static_cast<std::uint32_t>(keys[i]) & mask;
+      auto s = disc::to_buffer(policy, small);
+      disc::detail::sort_bits(policy, s.view(), small_bits);
+      std::sort(small.begin(), small.end());
+      REQUIRE(disc::to_host(policy, s) == small);
+    }
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/geometry/mask_filter.hpp>
@@ -178,7 +179,8 @@ segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const p
     select_indices(policy, hw, r.pixel.view(), has_depth_point{el, depth, 0});
     r.pixel.resize(policy, counts.valid);
     for_each_index(policy, counts.valid, write_pixel_segment{el, keys.view(), r.pixel.view()});
-    sort_by_key(policy, keys, r.pixel);  // stable: pixel order within a segment
+    // stable: pixel order within a segment; one radix pass for up to 256 segments
+    detail::sort_by_key_bits(policy, keys.view(), r.pixel.view(), detail::key_bits_for(segments));
   } else {
     select_binary(policy, el, depth, elements, keys.view(), r.pixel.view());
   }

@@ -87,7 +87,8 @@ segment_voxels<memory_space_t<P>> voxelize_checked(const P& policy, view<const v
   out.segment_count = static_cast<std::uint32_t>(offsets.size() - 1);
   out.skipped_non_finite = c.non_finite;
   out.voxel_size = options.voxel_size;
-  finish_segment_voxels(policy, src, sort_segment_points(policy, src, c), camera_centre, out);
+  finish_segment_voxels(policy, src, sort_segment_points(policy, src, c, out.segment_count),
+                        camera_centre, out);
   return out;
 }
 

@@ -75,7 +75,7 @@ class mapper {
     const detail::region_pairs rp{pairs.view(), seg.boxes.view(), map_.records(), map_.heap(),
                                   map_.voxel_size()};
     detail::region_items(policy_, rp, nv, keys, owners);
-    const auto ov = detail::overlap_pairs(policy_, keys, owners);
+    const auto ov = detail::overlap_pairs(policy_, keys, owners, nv.nodes());
     st.overlapping_pairs = ov.size;
     const detail::node_descriptors nd{active.view(), map_.dino().features(), feats.dino.view(),
                                       map_.dino().channels()};
@@ -107,7 +107,7 @@ class mapper {
     buffer<std::uint64_t, memory_space> keys;
     buffer<std::uint32_t, memory_space> owners;
     detail::node_items(policy_, nv, keys, owners);
-    const auto ov = detail::overlap_pairs(policy_, keys, owners);
+    const auto ov = detail::overlap_pairs(policy_, keys, owners, nv.nodes());
     const detail::node_descriptors nd{
         active.view(), map_.dino().features(), {}, map_.dino().channels()};
     detail::association_rule rule = config_.rule();

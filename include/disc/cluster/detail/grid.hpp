@@ -3,8 +3,10 @@
 #pragma once
 
 #include <disc/core.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/voxel/voxel_key.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -199,14 +201,14 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
     for_each_index(
         policy, n,
         write_segment_cell_code{points, side, c.lo, ny, nz, cell_bits, seg, keys.view()});
-    sort_by_key(policy, keys, ids);
+    sort_by_key_bits(policy, keys.view(), ids, std::max(1, cell_bits + seg_bits));
     return;
   }
   for_each_index(policy, n, write_cell_key_bits{points, side, keys.view()});
   sort_by_key(policy, keys, ids);
   buffer<std::uint32_t, M> seg_keys(policy, n);
   gather(policy, ids, seg, seg_keys);
-  sort_by_key(policy, seg_keys, ids);
+  sort_by_key_bits(policy, seg_keys.view(), ids, key_bits_for(n_segments - 1));
 }
 
 /// Writes head[j] = 1 where sorted point j starts a cell (a new segment ss or cell key sk).

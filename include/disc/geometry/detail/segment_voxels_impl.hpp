@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/geometry/normals.hpp>
@@ -71,16 +72,18 @@ struct is_kept_point {
   }
 };
 
-/// Writes kv[j] = sorted point iv[j]'s segment (high 32 bits) and frame-relative voxel code.
+/// Writes kv[j] = point iv[j]'s segment (above the low code_bits bits) and frame-relative voxel
+/// code.
 struct write_segment_voxel_code {
   segment_point_source src;
   view<const std::uint32_t> iv;
   view<std::uint64_t> kv;
   frame_key_code code;
+  int code_bits;
   DISC_HD void operator()(std::size_t j) const {
     voxel_key k;
     voxel_of(src.points[iv[j]], src.voxel_size, k);
-    kv[j] = (std::uint64_t{src.segment[iv[j]]} << 32) | code.encode(k);
+    kv[j] = (std::uint64_t{src.segment[iv[j]]} << code_bits) | code.encode(k);
   }
 };
 
@@ -96,20 +99,25 @@ struct write_voxel_bits {
   }
 };
 
-/// The ids of the kept points in (segment, voxel key) order, stable in point order.
+/// The ids of the kept points in (segment, voxel key) order, stable in point order. Segments are
+/// below `segments`; a frame's voxel bounds give its points a code of a few tens of bits, so the
+/// (segment, code) key sorts in about 5 radix passes instead of 8.
 template <class P, class M = memory_space_t<P>>
 buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_point_source& src,
-                                             const point_census& c) {
+                                             const point_census& c, std::uint32_t segments) {
   buffer<std::uint32_t, M> ids(policy, src.points.size());
   const std::size_t m = select_indices(policy, src.points.size(), ids, is_kept_point{src});
   ids.resize(policy, m);
   buffer<std::uint64_t, M> keys(policy, m);
   if (frame_key_code::fits(c.lo, c.hi)) {
+    const frame_key_code code{c.lo, std::uint32_t(c.hi.y - c.lo.y + 1),
+                              std::uint32_t(c.hi.z - c.lo.z + 1)};
+    const std::uint64_t cells = std::uint64_t(c.hi.x - c.lo.x + 1) * code.ny * code.nz;
+    const int code_bits = key_bits_for(cells - 1);
     for_each_index(policy, m,
-                   write_segment_voxel_code{src, ids.view(), keys.view(),
-                                            frame_key_code{c.lo, std::uint32_t(c.hi.y - c.lo.y + 1),
-                                                           std::uint32_t(c.hi.z - c.lo.z + 1)}});
-    sort_by_key(policy, keys, ids);
+                   write_segment_voxel_code{src, ids.view(), keys.view(), code, code_bits});
+    sort_by_key_bits(policy, keys.view(), ids.view(),
+                     code_bits + key_bits_for(segments > 0 ? segments - 1 : 0));
     return ids;
   }
   for_each_index(policy, m, write_voxel_bits{src, ids.view(), keys.view()});

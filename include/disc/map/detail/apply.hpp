@@ -230,7 +230,7 @@ buffer<std::uint32_t, M> touched_ids(const P& policy, const node_voxels& nv,
   buffer<std::uint32_t, M> ids(policy, survivors.size() + nm);
   copy(policy, survivors, ids.view().first(survivors.size()));
   copy(policy, merged.view(), ids.view().subview(survivors.size(), nm));
-  sort(policy, ids);
+  sort_bits(policy, ids.view(), plan.id_bits());
   ids.resize(policy, unique(policy, ids));
   return ids;
 }

@@ -11,6 +11,7 @@
 
 #include <disc/cluster/detail/union_find.hpp>
 #include <disc/core.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/exact_arithmetic.hpp>
 #include <disc/map/detail/overlap.hpp>
 
@@ -169,6 +170,10 @@ struct frame_plan {
   buffer<std::uint32_t, M> survivor;   ///< per changed node: its component's id
   buffer<std::uint32_t, M> new_roots;  ///< segment nodes that found a new instance, ascending
   std::size_t new_instances = 0;
+  std::uint32_t id_end = 0;  ///< every id the plan names is below it (the map's size after)
+
+  /// Radix bits that hold every id of the plan.
+  [[nodiscard]] int id_bits() const { return key_bits_for(id_end > 0 ? id_end - 1 : 0); }
 };
 
 /// Counts node i in the size of its component (comp_size[root[i]]).
@@ -236,6 +241,7 @@ frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, view<const std:
   plan.new_roots = buffer<std::uint32_t, M>(policy, n);
   plan.new_instances = select_indices(policy, n, plan.new_roots, is_new_root{a, root});
   plan.new_roots.resize(policy, plan.new_instances);
+  plan.id_end = first_new + static_cast<std::uint32_t>(plan.new_instances);
   buffer<std::uint32_t, M> new_id(policy, n);
   auto ni = new_id.view();
   for_each_index(policy, plan.new_instances, assign_new_id{ni, plan.new_roots.view(), first_new});

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <disc/core.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/map/instance_map.hpp>
 #include <disc/spatial/lbvh.hpp>
 
@@ -88,7 +89,7 @@ buffer<std::uint32_t, M> indexable_union(const P& policy, view<const instance_re
   buffer<std::uint32_t, M> all(policy, a.size() + b.size());
   copy(policy, a.view(), all.view().first(a.size()));
   copy(policy, b, all.view().subview(a.size(), b.size()));
-  sort(policy, all);
+  sort_bits(policy, all.view(), key_bits_for(rec.size()));
   all.resize(policy, unique(policy, all));
   buffer<std::uint32_t, M> out(policy, all.size());
   const std::size_t n = copy_if(policy, all, out, is_indexable{rec});
@@ -178,7 +179,7 @@ class box_index {
     const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
     buffer<std::uint64_t, M> hits(policy, total);
     for_each_index(policy, items, emit_candidates{r, ov, hits.view()});
-    sort(policy, hits);
+    sort_bits(policy, hits.view(), 32 + key_bits_for(rec.size()));  // ids below rec.size()
     hits.resize(policy, unique(policy, hits));
     return hits;
   }
@@ -209,7 +210,7 @@ class box_index {
     buffer<std::uint32_t, M> next(policy, pending_.size() + ids.size());
     copy(policy, pending_.view(), next.view().first(pending_.size()));
     copy(policy, ids, next.view().subview(pending_.size(), ids.size()));
-    sort(policy, next);
+    sort_bits(policy, next.view(), key_bits_for(rec.size()));
     next.resize(policy, unique(policy, next));
     if (next.size() > base)
       cascade(policy, rec, std::move(next));

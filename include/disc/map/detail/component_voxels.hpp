@@ -114,7 +114,7 @@ struct same_survivor_voxel {
 /// two stable radix sorts (the minor key first) order a permutation, so the hits ride along
 /// without a sort of their own, and repeats fold in one reduction over it.
 template <class P, class M = memory_space_t<P>>
-survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v) {
+survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v, int id_bits) {
   const std::size_t n = v.keys.size();
   buffer<std::uint64_t, M> keys(policy, n);
   copy(policy, v.keys, keys);
@@ -122,7 +122,7 @@ survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v) {
   sequence(policy, order, 0u);
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
-  sort_by_key(policy, surv, order);
+  sort_by_key_bits(policy, surv.view(), order.view(), id_bits);
   buffer<std::uint16_t, M> hits(policy, n);
   gather(policy, order, v.hits, hits);
   survivor_voxels<M> out{buffer<std::uint64_t, M>(policy, 0), buffer<std::uint32_t, M>(policy, 0),
@@ -201,7 +201,7 @@ template <class P, class M = memory_space_t<P>>
 brought_voxels<M> bring_voxels(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
                                std::uint32_t first_new, view<const std::uint32_t> survivors) {
   brought_voxels<M> b;
-  b.pairs = unique_pairs(policy, member_voxels(policy, nv, plan));
+  b.pairs = unique_pairs(policy, member_voxels(policy, nv, plan), plan.id_bits());
   const std::size_t n = b.pairs.keys.size(), r = survivors.size();
   b.base_rank = buffer<std::uint32_t, M>(policy, n);
   const auto rec = nv.records;
@@ -249,7 +249,7 @@ template <class P, class M = memory_space_t<P>>
 buffer<std::uint32_t, M> survivors_of(const P& policy, const frame_plan<M>& plan) {
   buffer<std::uint32_t, M> s(policy, plan.survivor.size());
   copy(policy, plan.survivor.view(), s.view());
-  sort(policy, s);
+  sort_bits(policy, s.view(), plan.id_bits());
   s.resize(policy, unique(policy, s));
   return s;
 }

@@ -7,6 +7,7 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/map/instance_map.hpp>
 
@@ -117,10 +118,11 @@ struct owner_pair_of {
 };
 
 /// Every pair of nodes sharing a voxel, with the number of voxels shared, from (voxel, node)
-/// items sorted by voxel with owners ascending and unique within a voxel.
+/// items sorted by voxel with owners ascending and unique within a voxel; owners are below
+/// `nodes`.
 template <class P, class M = memory_space_t<P>>
 node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& keys,
-                               const buffer<std::uint32_t, M>& owners) {
+                               const buffer<std::uint32_t, M>& owners, std::uint32_t nodes) {
   const std::size_t items = keys.size();
   auto kv = keys.view();
   buffer<std::uint32_t, M> run_start(policy, items + 1);
@@ -132,7 +134,7 @@ node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& 
   const std::size_t total = range_offsets(policy, runs, owner_pair_count{rs}, pair_offsets.view());
   buffer<std::uint64_t, M> codes(policy, total);
   for_each_range_element(policy, pair_offsets.view(), total, owner_pair_of{rs, ov, codes.view()});
-  sort(policy, codes);
+  sort_bits(policy, codes.view(), 32 + key_bits_for(nodes));
   node_overlaps<M> out{buffer<std::uint64_t, M>(policy, total),
                        buffer<std::uint32_t, M>(policy, total), 0};
   buffer<std::uint32_t, M> ones(policy, total);

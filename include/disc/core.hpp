@@ -9,6 +9,7 @@
 #include <disc/core/error.hpp>
 #include <disc/core/execution.hpp>
 #include <disc/core/functional.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/core/memory_resource.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>

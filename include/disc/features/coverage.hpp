@@ -11,6 +11,7 @@
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/functional.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/features/patch_grid.hpp>
 
@@ -160,11 +161,16 @@ mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, unchecked_t,
   mask_coverage<M> out;
   out.count = masks.count;
   out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1);
-  fill(policy, out.offsets, std::uint32_t{0});
-  if (slots == 0) return out;
+  if (slots == 0) {
+    fill(policy, out.offsets, std::uint32_t{0});
+    return out;
+  }
 
   buffer<std::uint32_t, M> counts(policy, slots);
-  fill(policy, counts, std::uint32_t{0});
+  // offsets[k] = the first entry whose key is >= k * patches: the searches' queries.
+  buffer<std::uint32_t, M> starts(policy, std::size_t{masks.count} + 1);
+  for_each_indices(policy, fill_loop(counts, std::uint32_t{0}),
+                   sequence_loop(starts, std::uint32_t{0}, static_cast<std::uint32_t>(patches)));
   const auto labels = masks.labels;
   const auto binary = masks.binary;
   const std::size_t hw = masks.pixel_count();
@@ -179,9 +185,6 @@ mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, unchecked_t,
   buffer<std::uint32_t, M> keys(policy, slots);
   out.entries = select_indices(policy, slots, keys, is_nonzero_at<std::uint32_t>{counts.view()});
   auto kv = keys.view().first(out.entries);
-  // offsets[k] = the first entry whose key is >= k * patches.
-  buffer<std::uint32_t, M> starts(policy, std::size_t{masks.count} + 1);
-  sequence(policy, starts, std::uint32_t{0}, static_cast<std::uint32_t>(patches));
   lower_bound(policy, kv, starts, out.offsets);
 
   out.patch = buffer<std::uint32_t, M>(policy, out.entries);

@@ -6,6 +6,7 @@
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/functional.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/features/detail/bank_ops.hpp>
 #include <disc/features/detail/fold.hpp>
@@ -140,18 +141,17 @@ class feature_bank {
   template <policy_for<M> P>
   saved_rows save_rows(const P& policy, unchecked_t, view<const std::uint32_t> ids) const {
     saved_rows s{buffer<std::uint32_t, M>(policy, ids.size()), {}, {}, {}, {}, size_};
-    copy(policy, ids, s.ids.view());
-    const std::size_t n = s.ids.size(), c = channels_;
+    const std::size_t n = ids.size(), c = channels_;
     s.features = buffer<T, M>(policy, n * c);
     s.quality = buffer<float, M>(policy, n);
     s.weight = buffer<float, M>(policy, n);
     s.count = buffer<std::uint32_t, M>(policy, n);
-    auto iv = s.ids.view();
-    for_each_index(policy, n * c,
-                   detail::gather_row_element<T>{iv, s.features.view(), features_.view(), c});
-    gather(policy, iv, quality_.view().first(size_), s.quality);
-    gather(policy, iv, weight_.view().first(size_), s.weight);
-    gather(policy, iv, count_.view().first(size_), s.count);
+    for_each_indices(policy, copy_loop(ids, s.ids),
+                     index_loop{n * c, detail::gather_row_element<T>{ids, s.features.view(),
+                                                                     features_.view(), c}},
+                     gather_loop(ids, quality_.view().first(size_), s.quality),
+                     gather_loop(ids, weight_.view().first(size_), s.weight),
+                     gather_loop(ids, count_.view().first(size_), s.count));
     return s;
   }
   /// Puts rows saved by save_rows back and returns to the size then (rows appended since are
@@ -191,10 +191,12 @@ class feature_bank {
     if (size_ + n > capacity_)
       reserve(policy, std::max({size_ + n, 2 * capacity_, std::size_t{16}}));
     auto dst = features_.view().subview(first * channels_, n * channels_);
-    transform(policy, f, dst, detail::convert_feature<T>{});
-    copy(policy, q, quality_.view().subview(first, n));
-    copy(policy, q, weight_.view().subview(first, n));
-    fill(policy, count_.view().subview(first, n), std::uint32_t{1});
+    using convert =
+        detail::transform_element<decltype(f), decltype(dst), detail::convert_feature<T>>;
+    for_each_indices(policy, index_loop{f.size(), convert{f, dst, {}}},
+                     copy_loop(q, quality_.view().subview(first, n)),
+                     copy_loop(q, weight_.view().subview(first, n)),
+                     fill_loop(count_.view().subview(first, n), std::uint32_t{1}));
     size_ += n;
     return first;
   }

@@ -10,6 +10,7 @@
 
 #include <disc/cluster/dbscan.hpp>
 #include <disc/core/functional.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/geometry/backproject.hpp>
 #include <disc/geometry/mask_filter.hpp>
 #include <disc/geometry/normals.hpp>
@@ -75,20 +76,25 @@ std::size_t compact_segment_voxels(const P& policy, segment_voxels<M>& v,
   ids.resize(policy, m);
   buffer<std::uint32_t, M> seg(policy, n), kept_seg(policy, m);
   expand_segments(policy, v.offsets.view(), seg.view());
-  gather(policy, ids, seg, kept_seg);
-  auto pick = [&](auto& b) {
-    using T = typename std::remove_reference_t<decltype(b)>::value_type;
-    buffer<T, M> out(policy, m);
-    gather(policy, ids, b, out);
-    b = std::move(out);
+  auto picked = [&](const auto& b) {
+    using T = typename std::remove_cvref_t<decltype(b)>::value_type;
+    return buffer<T, M>(policy, m);
   };
-  pick(v.keys);
-  pick(v.counts);
-  pick(v.centroids);
-  pick(v.normals);
-  pick(v.view_dirs);
+  auto keys = picked(v.keys);
+  auto counts = picked(v.counts);
+  auto centroids = picked(v.centroids);
+  auto normals = picked(v.normals);
+  auto view_dirs = picked(v.view_dirs);
   buffer<std::uint32_t, M> queries(policy, std::size_t{v.segment_count} + 1);
-  sequence(policy, queries, 0u);
+  for_each_indices(policy, gather_loop(ids, seg, kept_seg), gather_loop(ids, v.keys, keys),
+                   gather_loop(ids, v.counts, counts), gather_loop(ids, v.centroids, centroids),
+                   gather_loop(ids, v.normals, normals), gather_loop(ids, v.view_dirs, view_dirs),
+                   sequence_loop(queries, 0u));
+  v.keys = std::move(keys);
+  v.counts = std::move(counts);
+  v.centroids = std::move(centroids);
+  v.normals = std::move(normals);
+  v.view_dirs = std::move(view_dirs);
   lower_bound(policy, kept_seg, queries, v.offsets);
   return n - m;
 }

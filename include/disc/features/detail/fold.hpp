@@ -10,6 +10,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/functional.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/core/sort.hpp>
 #include <disc/features/fusion.hpp>
 #include <disc/features/half.hpp>
@@ -76,8 +77,7 @@ target_segments<memory_space_t<P>> segment_by_target(const P& policy,
   s.order = buffer<std::uint32_t, M>(policy, targets.size());
   s.target = buffer<std::uint32_t, M>(policy, targets.size());
   s.start = buffer<std::uint32_t, M>(policy, targets.size());
-  copy(policy, targets, s.target);
-  sequence(policy, s.order);
+  for_each_indices(policy, copy_loop(targets, s.target), sequence_loop(s.order));
   sort_by_key(policy, s.target, s.order);
   auto t = view<const std::uint32_t>(s.target.view());
   s.segments = select_indices(policy, t.size(), s.start, is_run_head<std::uint32_t>{t});

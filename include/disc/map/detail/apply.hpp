@@ -6,6 +6,7 @@
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
 #include <disc/core/detail/sorted_search.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/features/feature_bank.hpp>
 #include <disc/features/fusion.hpp>
 #include <disc/map/detail/associate.hpp>
@@ -13,6 +14,7 @@
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
+#include <utility>
 
 namespace disc::detail {
 
@@ -49,9 +51,7 @@ template <class P, class M>
 void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
                    view<const std::uint32_t> survivors, std::uint32_t frame,
                    view<std::uint32_t> obs, view<std::uint32_t> first, view<std::uint32_t> last) {
-  fill(policy, obs, 0u);
-  fill(policy, first, ~0u);
-  fill(policy, last, 0u);
+  for_each_indices(policy, fill_loop(obs, 0u), fill_loop(first, ~0u), fill_loop(last, 0u));
   for_each_index(policy, plan.nodes.size(),
                  add_member_totals{nv, survivors, plan.nodes.view(), plan.survivor.view(), frame,
                                    obs, first, last});
@@ -147,14 +147,15 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
   // caller reserved first, as disc::mapper does): nv is stale after it
   // Past heap_used only: a failed transaction resets heap_used and these become garbage.
   const std::size_t fresh = map.heap_used();
-  for_each_index(policy, u,
-                 write_component_voxel{map.heap_storage(), map.hits_storage(), cv.keys.view(),
-                                       cv.hits.view(), fresh});
   auto rec = map.records_storage();
-  for_each_index(policy, r,
-                 rebuild_survivor_record{rec, cv.survivors.view(), cv.boxes.view(), cv.start.view(),
-                                         obs.view(), first.view(), last.view(), fresh});
-  for_each_index(policy, plan.nodes.size(), retire_merged_instance{nv.active, cn, sv, rec});
+  // Independent: the heap past `fresh`, the survivors' records, the merged instances' records.
+  for_each_indices(policy,
+                   index_loop{u, write_component_voxel{map.heap_storage(), map.hits_storage(),
+                                                       cv.keys.view(), cv.hits.view(), fresh}},
+                   index_loop{r, rebuild_survivor_record{rec, cv.survivors.view(), cv.boxes.view(),
+                                                         cv.start.view(), obs.view(), first.view(),
+                                                         last.view(), fresh}},
+                   index_loop{plan.nodes.size(), retire_merged_instance{nv.active, cn, sv, rec}});
   map.commit(map.size() + plan.new_instances, fresh + u,
              map.alive_count() + plan.new_instances - merged, map.voxel_count() - old_voxels + u);
   return merged;
@@ -209,15 +210,6 @@ struct instance_id_at {
   DISC_HD void operator()(std::size_t i) const { ids[i] = active[nodes[at[i]]]; }
 };
 
-/// The instance ids at positions `at` of plan.nodes.
-template <class P, class M>
-buffer<std::uint32_t, M> merged_ids(const P& policy, const node_voxels& nv,
-                                    const frame_plan<M>& plan, view<const std::uint32_t> at) {
-  buffer<std::uint32_t, M> ids(policy, at.size());
-  for_each_index(policy, at.size(), instance_id_at{ids.view(), nv.active, plan.nodes.view(), at});
-  return ids;
-}
-
 /// The ids a plan changes: its survivors (new ids included) and the instances merged away;
 /// sorted, unique.
 template <class P, class M>
@@ -226,10 +218,11 @@ buffer<std::uint32_t, M> touched_ids(const P& policy, const node_voxels& nv,
                                      view<const std::uint32_t> survivors) {
   buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
   const std::size_t nm = merged_nodes(policy, nv, plan, pick);
-  const auto merged = merged_ids(policy, nv, plan, pick.view().first(nm));
-  buffer<std::uint32_t, M> ids(policy, survivors.size() + nm);
-  copy(policy, survivors, ids.view().first(survivors.size()));
-  copy(policy, merged.view(), ids.view().subview(survivors.size(), nm));
+  const std::size_t r = survivors.size();
+  buffer<std::uint32_t, M> ids(policy, r + nm);
+  for_each_indices(policy, copy_loop(survivors, ids.view().first(r)),
+                   index_loop{nm, instance_id_at{ids.view().subview(r, nm), nv.active,
+                                                 plan.nodes.view(), pick.view().first(nm)}});
   sort_bits(policy, ids.view(), plan.id_bits());
   ids.resize(policy, unique(policy, ids));
   return ids;
@@ -256,18 +249,20 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   auto cn = plan.nodes.view();
   auto nr = plan.new_roots.view();
   bank_updates<M> u{nr, {}, {}, {}, {}, {}, {}};
-  buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
+  buffer<std::uint32_t, M> pick(policy, plan.nodes.size()), pick_merged(policy, plan.nodes.size());
   // Segments that joined an existing instance or a new one they do not found.
   const std::size_t nf =
       select_indices(policy, plan.nodes.size(), pick, is_fused_segment{cn, a, nr});
+  const std::size_t nm = merged_nodes(policy, nv, plan, pick_merged);
+  const auto fv = pick.view().first(nf), mv = pick_merged.view().first(nm);
   u.fused = buffer<std::uint32_t, M>(policy, nf);
   u.fused_into = buffer<std::uint32_t, M>(policy, nf);
-  gather(policy, pick.view().first(nf), plan.nodes, u.fused);
-  gather(policy, pick.view().first(nf), plan.survivor, u.fused_into);
-  const std::size_t nm = merged_nodes(policy, nv, plan, pick);
-  u.merged = merged_ids(policy, nv, plan, pick.view().first(nm));
+  u.merged = buffer<std::uint32_t, M>(policy, nm);
   u.merged_into = buffer<std::uint32_t, M>(policy, nm);
-  gather(policy, pick.view().first(nm), plan.survivor, u.merged_into);
+  for_each_indices(policy, gather_loop(fv, plan.nodes, u.fused),
+                   gather_loop(fv, plan.survivor, u.fused_into),
+                   index_loop{nm, instance_id_at{u.merged.view(), nv.active, cn, mv}},
+                   gather_loop(mv, plan.survivor, u.merged_into));
   if (nf > 0) u.fused_groups = group_targets(policy, u.fused_into.view());
   if (nm > 0) u.merged_groups = group_targets(policy, u.merged_into.view());
   return u;
@@ -301,24 +296,27 @@ template <class P, class M, class Rule>
 void update_bank(const P& policy, feature_bank<M>& bank, Rule rule, const bank_updates<M>& u,
                  std::uint32_t a, view<const float> rows, view<const float> quality) {
   const std::size_t c = bank.channels();
+  // Per segment node: its row and its weight, gathered in one launch.
   auto rows_of = [&](view<const std::uint32_t> nodes) {
-    buffer<float, M> out(policy, nodes.size() * c);
-    for_each_index(policy, nodes.size() * c, segment_row_element{out.view(), rows, nodes, a, c});
-    return out;
-  };
-  auto quality_of = [&](view<const std::uint32_t> nodes) {
-    buffer<float, M> out(policy, nodes.size());
-    for_each_index(policy, nodes.size(), segment_weight{out.view(), quality, nodes, a});
+    std::pair<buffer<float, M>, buffer<float, M>> out{buffer<float, M>(policy, nodes.size() * c),
+                                                      buffer<float, M>(policy, nodes.size())};
+    for_each_indices(
+        policy,
+        index_loop{nodes.size() * c, segment_row_element{out.first.view(), rows, nodes, a, c}},
+        index_loop{nodes.size(), segment_weight{out.second.view(), quality, nodes, a}});
     return out;
   };
   // The rows come from checked frame grids, and the plan's ids are below the bank size and
   // merge each instance once into a survivor that is no source: the bank's scans would only
   // repeat that (at a stream synchronisation each on CUDA).
-  if (!u.new_roots.empty())
-    bank.append(policy, unchecked, rows_of(u.new_roots), quality_of(u.new_roots));
-  if (u.fused.size() > 0)
-    bank.fuse(policy, unchecked, rule, u.fused_groups, rows_of(u.fused.view()),
-              quality_of(u.fused.view()));
+  if (!u.new_roots.empty()) {
+    auto [r, q] = rows_of(u.new_roots);
+    bank.append(policy, unchecked, r, q);
+  }
+  if (u.fused.size() > 0) {
+    auto [r, q] = rows_of(u.fused.view());
+    bank.fuse(policy, unchecked, rule, u.fused_groups, r, q);
+  }
   if (u.merged.size() > 0) bank.merge(policy, unchecked, rule, u.merged, u.merged_groups);
 }
 

@@ -13,6 +13,7 @@
 #include <disc/core.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/exact_arithmetic.hpp>
+#include <disc/core/fused.hpp>
 #include <disc/map/detail/overlap.hpp>
 
 #include <bit>
@@ -99,20 +100,16 @@ struct best_instance_of_segment {
 
 /// Per segment (node - active count): the best instance among those it passes the association
 /// gate with, as (cosine key << 32) | ~node, so that a maximum picks the highest cosine and, among
-/// equal ones, the smallest node; 0 where none passed. `passed[i]`: whether pair i passes its gate.
+/// equal ones, the smallest node; 0 where none passed (`best` comes zeroed). `passed[i]`: whether
+/// pair i passes its gate.
 template <class P, class M = memory_space_t<P>>
-buffer<std::uint64_t, M> best_instances(const P& policy, const node_voxels& nv,
-                                        const node_descriptors& nd, const association_rule& rule,
-                                        const node_overlaps<M>& ov,
-                                        buffer<std::uint8_t, M>& passed) {
+void best_instances(const P& policy, const node_voxels& nv, const node_descriptors& nd,
+                    const association_rule& rule, const node_overlaps<M>& ov,
+                    view<std::uint8_t> passed, view<std::uint64_t> best) {
   const auto a = static_cast<std::uint32_t>(nv.active.size());
-  buffer<std::uint64_t, M> best(policy, nv.nodes() - a);
-  fill(policy, best, std::uint64_t{0});
-  passed = buffer<std::uint8_t, M>(policy, ov.size);
-  for_each_index(policy, ov.size,
-                 best_instance_of_segment{nv, nd, rule, ov.pairs.view(), ov.shared.view(),
-                                          passed.view(), best.view(), a});
-  return best;
+  for_each_index(
+      policy, ov.size,
+      best_instance_of_segment{nv, nd, rule, ov.pairs.view(), ov.shared.view(), passed, best, a});
 }
 
 /// Unites the nodes of passed overlap pair i, unless it pairs a segment with an instance other
@@ -147,12 +144,12 @@ buffer<std::uint32_t, M> unite_nodes(const P& policy, const node_voxels& nv,
                                      const node_overlaps<M>& ov, std::size_t& unions) {
   const std::uint32_t n = nv.nodes();
   const auto a = static_cast<std::uint32_t>(nv.active.size());
-  buffer<std::uint8_t, M> ok;
-  const auto best = best_instances(policy, nv, nd, rule, ov, ok);
-  buffer<std::uint32_t, M> parent(policy, n);
-  sequence(policy, parent, 0u);
-  buffer<std::uint32_t, M> passed(policy, 1);
-  fill(policy, passed, 0u);
+  buffer<std::uint8_t, M> ok(policy, ov.size);
+  buffer<std::uint64_t, M> best(policy, n - a);
+  buffer<std::uint32_t, M> parent(policy, n), passed(policy, 1);
+  for_each_indices(policy, fill_loop(best, std::uint64_t{0}), sequence_loop(parent, 0u),
+                   fill_loop(passed, 0u));
+  best_instances(policy, nv, nd, rule, ov, ok.view(), best.view());
   auto pv = parent.view();
   for_each_index(policy, ov.size,
                  unite_passed_pair{nv, nd, rule, ov.pairs.view(), ok.view(), best.view(), pv,

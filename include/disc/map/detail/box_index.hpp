@@ -87,8 +87,8 @@ template <class P, class M = memory_space_t<P>>
 buffer<std::uint32_t, M> indexable_union(const P& policy, view<const instance_record> rec,
                                          buffer<std::uint32_t, M> a, view<const std::uint32_t> b) {
   buffer<std::uint32_t, M> all(policy, a.size() + b.size());
-  copy(policy, a.view(), all.view().first(a.size()));
-  copy(policy, b, all.view().subview(a.size(), b.size()));
+  for_each_indices(policy, copy_loop(a.view(), all.view().first(a.size())),
+                   copy_loop(b, all.view().subview(a.size(), b.size())));
   sort_bits(policy, all.view(), key_bits_for(rec.size()));
   all.resize(policy, unique(policy, all));
   buffer<std::uint32_t, M> out(policy, all.size());
@@ -208,8 +208,8 @@ class box_index {
   void update(const P& policy, view<const instance_record> rec, view<const std::uint32_t> ids) {
     if (ids.empty()) return;
     buffer<std::uint32_t, M> next(policy, pending_.size() + ids.size());
-    copy(policy, pending_.view(), next.view().first(pending_.size()));
-    copy(policy, ids, next.view().subview(pending_.size(), ids.size()));
+    for_each_indices(policy, copy_loop(pending_.view(), next.view().first(pending_.size())),
+                     copy_loop(ids, next.view().subview(pending_.size(), ids.size())));
     sort_bits(policy, next.view(), key_bits_for(rec.size()));
     next.resize(policy, unique(policy, next));
     if (next.size() > base)

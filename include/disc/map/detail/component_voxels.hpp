@@ -117,9 +117,8 @@ template <class P, class M = memory_space_t<P>>
 survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v, int id_bits) {
   const std::size_t n = v.keys.size();
   buffer<std::uint64_t, M> keys(policy, n);
-  copy(policy, v.keys, keys);
   buffer<std::uint32_t, M> order(policy, n), surv(policy, n), first(policy, n);
-  sequence(policy, order, 0u);
+  for_each_indices(policy, copy_loop(v.keys, keys), sequence_loop(order, 0u));
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
   sort_by_key_bits(policy, surv.view(), order.view(), id_bits);
@@ -131,8 +130,8 @@ survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v, in
                                       same_survivor_voxel{v.surv.view(), v.keys.view()});
   out.keys = buffer<std::uint64_t, M>(policy, u);
   out.surv = buffer<std::uint32_t, M>(policy, u);
-  gather(policy, first.view().first(u), v.keys, out.keys);
-  gather(policy, first.view().first(u), v.surv, out.surv);
+  for_each_indices(policy, gather_loop(first.view().first(u), v.keys, out.keys),
+                   gather_loop(first.view().first(u), v.surv, out.surv));
   out.hits.resize(policy, u);
   return out;
 }
@@ -216,8 +215,8 @@ brought_voxels<M> bring_voxels(const P& policy, const node_voxels& nv, const fra
   b.added.resize(policy, a);
   b.added_keys = buffer<std::uint64_t, M>(policy, a);
   b.added_surv = buffer<std::uint32_t, M>(policy, a);
-  gather(policy, b.added, b.pairs.keys, b.added_keys);
-  gather(policy, b.added, b.pairs.surv, b.added_surv);
+  for_each_indices(policy, gather_loop(b.added, b.pairs.keys, b.added_keys),
+                   gather_loop(b.added, b.pairs.surv, b.added_surv));
   b.added_start = buffer<std::uint32_t, M>(policy, r + 1);
   for_each_index(policy, r + 1,
                  added_start_of{b.added_start.view(), b.added_surv.view(), survivors, r});

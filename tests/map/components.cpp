@@ -217,6 +217,7 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     disc::detail::frame_plan<M> plan;
     plan.nodes = disc::to_buffer(policy, changed);
     plan.survivor = disc::to_buffer(policy, survivor);
+    plan.id_end = next_new;  // every id below it: the radix sorts of plan ids read only its bits
     const auto cv =
         disc::detail::gather_component_voxels(policy, d.nodes(), plan, first_new, voxel);
     const auto keys = disc::to_host(policy, cv.keys);

@@ -22,6 +22,9 @@ struct negate {
 struct descending {
   DISC_HD bool operator()(float a, float b) const { return a > b; }
 };
+struct same_half {
+  DISC_HD bool operator()(std::uint64_t a, std::uint64_t b) const { return a / 2 == b / 2; }
+};
 struct is_odd {
   DISC_HD bool operator()(std::uint64_t x) const { return (x & 1u) != 0; }
 };
@@ -242,6 +245,44 @@ TEMPLATE_TEST_CASE("reduce_by_key, unique and unique_by_key match serial code", 
 
     auto k2 = disc::to_buffer(policy, keys);
     REQUIRE(disc::unique(policy, k2) == want_k.size());
+    auto got_u = disc::to_host(policy, k2);
+    REQUIRE(std::vector<std::uint64_t>(got_u.begin(), got_u.begin() + m) == want_k);
+
+    // Unsorted data: only consecutive repeats go (CUB on CUDA for ==, Thrust for a custom
+    // equality), with the extremes present.
+    auto raw = random_integers<std::uint64_t>(n, 7 * n + 3, 0, 3);
+    if (n > 3) raw[1] = raw[2] = std::numeric_limits<std::uint64_t>::max();
+    std::vector<std::uint64_t> want_u, want_half;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == 0 || raw[i] != raw[i - 1]) want_u.push_back(raw[i]);
+      if (i == 0 || raw[i] / 2 != raw[i - 1] / 2) want_half.push_back(raw[i]);
+    }
+    auto r = disc::to_buffer(policy, raw);
+    const std::size_t ru = disc::unique(policy, r);
+    auto got_r = disc::to_host(policy, r);
+    REQUIRE(std::vector<std::uint64_t>(got_r.begin(), got_r.begin() + ru) == want_u);
+    auto h = disc::to_buffer(policy, raw);
+    const std::size_t hu = disc::unique(policy, h, same_half{});
+    auto got_h = disc::to_host(policy, h);
+    REQUIRE(std::vector<std::uint64_t>(got_h.begin(), got_h.begin() + hu) == want_half);
+    // reduce_by_key with the custom equality: runs of equal halves.
+    std::vector<std::uint64_t> want_hk;
+    std::vector<std::int32_t> want_hv;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == 0 || raw[i] / 2 != raw[i - 1] / 2) {
+        want_hk.push_back(raw[i]);
+        want_hv.push_back(0);
+      }
+      want_hv.back() += values[i];
+    }
+    auto rk = disc::to_buffer(policy, raw);
+    auto rv = disc::to_buffer(policy, values);
+    runs = disc::reduce_by_key(policy, rk, rv, ko, vo, disc::plus{}, same_half{});
+    REQUIRE(runs == want_hk.size());
+    got_k = disc::to_host(policy, ko);
+    got_v = disc::to_host(policy, vo);
+    REQUIRE(std::vector<std::uint64_t>(got_k.begin(), got_k.begin() + runs) == want_hk);
+    REQUIRE(std::vector<std::int32_t>(got_v.begin(), got_v.begin() + runs) == want_hv);
   }
 }
 

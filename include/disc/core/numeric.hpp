@@ -78,17 +78,11 @@ std::size_t reduce_by_key(const P& policy, KeysIn&& keys_arg, ValuesIn&& values_
   detail::require_capacity(keys.size(), keys_out.size(), where, "keys_out");
   detail::require_capacity(keys.size(), values_out.size(), where, "values_out");
   if (keys.empty()) return 0;
-  if constexpr (std::is_same_v<Eq, equal_to>) {  // CUB's own, which compares with ==
-    static_cast<void>(eq);
-    return detail::reduce_by_key_range(policy, where, keys.begin(), values.begin(), keys.size(),
-                                       keys_out.begin(), values_out.begin(), op);
-  } else {
-    return detail::with_thrust(policy, where, [&](auto&& tp) {
-      auto ends = thrust::reduce_by_key(tp, keys.begin(), keys.end(), values.begin(),
-                                        keys_out.begin(), values_out.begin(), eq, op);
-      return static_cast<std::size_t>(ends.first - keys_out.begin());
-    });
-  }
+  return detail::with_thrust(policy, where, [&](auto&& tp) {
+    auto ends = thrust::reduce_by_key(tp, keys.begin(), keys.end(), values.begin(),
+                                      keys_out.begin(), values_out.begin(), eq, op);
+    return static_cast<std::size_t>(ends.first - keys_out.begin());
+  });
 }
 
 }  // namespace disc

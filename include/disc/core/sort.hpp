@@ -3,7 +3,6 @@
 
 #include <disc/core/detail/checks.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
-#include <disc/core/detail/value_calls.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/view.hpp>
 
@@ -49,15 +48,10 @@ template <execution_policy P, viewable Data, class Eq = equal_to>
 std::size_t unique(const P& policy, Data&& data_arg, Eq eq = {}) {
   auto data = as_view(data_arg);
   if (data.size() < 2) return data.size();
-  if constexpr (std::is_same_v<Eq, equal_to>) {  // CUB's own on CUDA: one synchronisation
-    static_cast<void>(eq);
-    return detail::unique_range(policy, "disc::unique", data);
-  } else {
-    return detail::with_thrust(policy, "disc::unique", [&](auto&& tp) {
-      return static_cast<std::size_t>(thrust::unique(tp, data.begin(), data.end(), eq)
-                                      - data.begin());
-    });
-  }
+  return detail::with_thrust(policy, "disc::unique", [&](auto&& tp) {
+    return static_cast<std::size_t>(thrust::unique(tp, data.begin(), data.end(), eq)
+                                    - data.begin());
+  });
 }
 
 /// unique on `keys`, keeping the value of the first key of each run; returns the new length.

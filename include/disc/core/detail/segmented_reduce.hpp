@@ -9,7 +9,6 @@
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/csr.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
-#include <disc/core/detail/value_calls.hpp>
 #include <disc/core/numeric.hpp>
 
 #include <thrust/iterator/counting_iterator.h>
@@ -79,10 +78,14 @@ template <class P, class Key, class F, class T, class Op>
 std::size_t reduce_runs(const P& policy, std::size_t n, Key key, F f, Op op,
                         view<std::uint32_t> keys_out, view<T> values_out) {
   if (n == 0) return 0;
-  const thrust::counting_iterator<std::size_t> first(0);
-  return reduce_by_key_range(
-      policy, "disc::reduce_segments", thrust::make_transform_iterator(first, key),
-      thrust::make_transform_iterator(first, f), n, keys_out.begin(), values_out.begin(), op);
+  return with_thrust(policy, "disc::reduce_segments", [&](auto&& tp) {
+    const thrust::counting_iterator<std::size_t> first(0);
+    auto k = thrust::make_transform_iterator(first, key);
+    auto v = thrust::make_transform_iterator(first, f);
+    const auto ends = thrust::reduce_by_key(tp, k, k + static_cast<std::ptrdiff_t>(n), v,
+                                            keys_out.begin(), values_out.begin(), equal_to{}, op);
+    return static_cast<std::size_t>(ends.first - keys_out.begin());
+  });
 }
 
 /// out[s] = the op-reduction of f(i) over segment s, i in [offsets[s], offsets[s + 1]), or

@@ -3,17 +3,13 @@
 // Thrust each such call synchronised the stream twice and made 44-53 runtime calls (launch
 // set-up, error polls); through CUB it makes 33-38, with one copy of the result and one
 // synchronisation (bench/support/trace_primitives.cpp; docs/benchmarks.md, session 15).
-// `unique` and `reduce_by_key` with the default equality (==) call CUB too (session 16); with
-// a custom equality they keep Thrust, since CUB's versions compare with ==.
 #pragma once
 
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
-#include <disc/core/functional.hpp>
 
 #include <thrust/copy.h>
 #include <thrust/reduce.h>
-#include <thrust/unique.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -86,56 +82,7 @@ std::size_t select_flagged_range(const host& policy, std::string_view where, It 
   });
 }
 
-/// For each run of equal keys of [keys, keys + n), writes the key to keys_out and the
-/// op-reduction of its values to values_out; returns the number of runs. Keys compare with ==.
-template <class K, class V, class KO, class VO, class Op>
-std::size_t reduce_by_key_range(const host& policy, std::string_view where, K keys, V values,
-                                std::size_t n, KO keys_out, VO values_out, Op op) {
-  return with_thrust(policy, where, [&](auto&& tp) {
-    const auto ends = thrust::reduce_by_key(tp, keys, keys + static_cast<std::ptrdiff_t>(n), values,
-                                            keys_out, values_out, equal_to{}, op);
-    return static_cast<std::size_t>(ends.first - keys_out);
-  });
-}
-
-/// Keeps the first of each run of equal elements of `data` (== compares), in place; returns how
-/// many are kept.
-template <class T>
-std::size_t unique_range(const host& policy, std::string_view where, view<T> data) {
-  return with_thrust(policy, where, [&](auto&& tp) {
-    return static_cast<std::size_t>(thrust::unique(tp, data.begin(), data.end(), equal_to{})
-                                    - data.begin());
-  });
-}
-
 #if DISC_HAS_CUDA
-/// CUB's unique writes elsewhere: into a scratch buffer, then the kept ones are copied back.
-template <class T>
-std::size_t unique_range(const cuda& policy, std::string_view where, view<T> data) {
-  buffer<T, device_memory> kept(policy, data.size());
-  const auto m = static_cast<std::size_t>(cub_value<std::int64_t>(
-      policy, where, "cub::DeviceSelect::Unique",
-      [&](void* temp, std::size_t& bytes, std::int64_t* count) {
-        return cub::DeviceSelect::Unique(temp, bytes, data.data(), kept.data(), count,
-                                         static_cast<std::int64_t>(data.size()), policy.stream());
-      }));
-  check_cuda(cudaMemcpyAsync(data.data(), kept.data(), m * sizeof(T), cudaMemcpyDeviceToDevice,
-                             policy.stream()),
-             where, "cudaMemcpyAsync");
-  return m;
-}
-
-template <class K, class V, class KO, class VO, class Op>
-std::size_t reduce_by_key_range(const cuda& policy, std::string_view where, K keys, V values,
-                                std::size_t n, KO keys_out, VO values_out, Op op) {
-  return static_cast<std::size_t>(cub_value<std::int64_t>(
-      policy, where, "cub::DeviceReduce::ReduceByKey",
-      [&](void* temp, std::size_t& bytes, std::int64_t* runs) {
-        return cub::DeviceReduce::ReduceByKey(temp, bytes, keys, keys_out, values, values_out, runs,
-                                              op, static_cast<std::int64_t>(n), policy.stream());
-      }));
-}
-
 template <class It, class T, class Op>
 T reduce_range(const cuda& policy, std::string_view where, It first, std::size_t n, T init, Op op) {
   return cub_value<T>(

@@ -265,7 +265,9 @@ TEMPLATE_TEST_CASE("reduce_by_key, unique and unique_by_key match serial code", 
     const std::size_t hu = disc::unique(policy, h, same_half{});
     auto got_h = disc::to_host(policy, h);
     REQUIRE(std::vector<std::uint64_t>(got_h.begin(), got_h.begin() + hu) == want_half);
-    // reduce_by_key with the custom equality: runs of equal halves.
+    // reduce_by_key with the custom equality: runs of equal halves. Which key of a run is
+    // written is unspecified (Thrust on CUDA writes another than the host), so keys compare
+    // by half.
     std::vector<std::uint64_t> want_hk;
     std::vector<std::int32_t> want_hv;
     for (std::size_t i = 0; i < n; ++i) {
@@ -281,7 +283,8 @@ TEMPLATE_TEST_CASE("reduce_by_key, unique and unique_by_key match serial code", 
     REQUIRE(runs == want_hk.size());
     got_k = disc::to_host(policy, ko);
     got_v = disc::to_host(policy, vo);
-    REQUIRE(std::vector<std::uint64_t>(got_k.begin(), got_k.begin() + runs) == want_hk);
+    for (std::size_t i = 0; i < runs; ++i)
+      REQUIRE(got_k[i] / 2 == want_hk[i] / 2);
     REQUIRE(std::vector<std::int32_t>(got_v.begin(), got_v.begin() + runs) == want_hv);
   }
 }

@@ -63,7 +63,8 @@ void exclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, T init, Op op =
 
 /// For each run of equal consecutive keys, writes the key to `keys_out` and the op-reduction of
 /// its values to `values_out`; returns the number of runs. Outputs must hold keys.size()
-/// elements. Blocks until the count is known.
+/// elements. Blocks until the count is known. With an `eq` under which distinct keys are equal,
+/// which key of a run is written is unspecified (the backends differ).
 template <execution_policy P, viewable KeysIn, viewable ValuesIn, viewable KeysOut,
           viewable ValuesOut, class Op = plus, class Eq = equal_to>
 std::size_t reduce_by_key(const P& policy, KeysIn&& keys_arg, ValuesIn&& values_arg,

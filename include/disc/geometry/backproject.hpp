@@ -179,7 +179,7 @@ segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const p
     select_indices(policy, hw, r.pixel.view(), has_depth_point{el, depth, 0});
     r.pixel.resize(policy, counts.valid);
     for_each_index(policy, counts.valid, write_pixel_segment{el, keys.view(), r.pixel.view()});
-    // stable: pixel order within a segment; one radix pass for up to 256 segments
+    // stable: pixel order within a segment; one radix pass for up to 255 segments
     detail::sort_by_key_bits(policy, keys.view(), r.pixel.view(), detail::key_bits_for(segments));
   } else {
     select_binary(policy, el, depth, elements, keys.view(), r.pixel.view());

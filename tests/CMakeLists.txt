@@ -89,6 +89,7 @@ if(DISC_BUILD_EXAMPLES)
   set(export_script ${PROJECT_SOURCE_DIR}/examples/python/export_inference.py)
   add_executable(disc_test_tools ${tools_sources})
   target_link_libraries(disc_test_tools PRIVATE disc::disc disc::stb disc_catch_main disc_warnings)
+  target_include_directories(disc_test_tools PRIVATE ${PROJECT_SOURCE_DIR}/examples)
   target_compile_definitions(disc_test_tools PRIVATE
     DISC_TEST_DATA_DIR="${DISC_TEST_DATA_DIR}" DISC_EVAL_EXE="$<TARGET_FILE:disc_eval>"
     DISC_REPLAY_EXE="$<TARGET_FILE:disc_replay>" DISC_PYTHON3="${DISC_PYTHON3}"

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,43 @@ inline std::vector<overlap> largest(std::vector<overlap> pairs, std::size_t top)
 }
 
 }  // namespace detail
+
+/// Why a covered object went unmatched, judged from the instance sharing most of its voxels.
+enum class miss_cause {
+  found_unmatched,
+  nothing,
+  partial,
+  absorbed_structure,
+  absorbed_object,
+  split
+};
+inline constexpr const char* miss_cause_names[] = {
+    "found (IoU >= 0.5) but not an object match", "nothing predicted (< 10 % in any instance)",
+    "partial (a pure instance, too small)",       "absorbed by a structural instance",
+    "absorbed by another object's instance",      "split (no instance holds half)"};
+
+/// `best` shares the most voxels with the object (`gt` voxels); `best_size` is its size.
+inline miss_cause classify_miss(const overlap& best, std::size_t best_size, std::uint64_t gt,
+                                bool best_is_object) {
+  const double shared = double(best.shared);
+  if (shared / (double(best_size) + double(gt) - shared) >= 0.5) return miss_cause::found_unmatched;
+  if (shared < 0.1 * double(gt)) return miss_cause::nothing;
+  if (shared >= 0.8 * double(best_size)) return miss_cause::partial;
+  if (shared >= 0.5 * double(gt))
+    return best_is_object ? miss_cause::absorbed_object : miss_cause::absorbed_structure;
+  return miss_cause::split;
+}
+
+/// Counts of each miss_cause, printed as one table.
+struct miss_tally {
+  std::size_t count[std::size(miss_cause_names)] = {};
+  void add(miss_cause c) { ++count[static_cast<std::size_t>(c)]; }
+  void print() const {
+    std::printf("explain: missed covered objects by cause\n");
+    for (std::size_t i = 0; i < std::size(miss_cause_names); ++i)
+      std::printf("  %-48s %zu\n", miss_cause_names[i], count[i]);
+  }
+};
 
 /// Prints the unmatched covered objects and the unmatched object instances of one matching
 /// (`m`, made with the object selections of `sel` from `pairs`).
@@ -56,8 +94,15 @@ inline void explain_matching(const disc::sim::scene& s, const predicted_instance
   std::printf(
       "explain: covered objects without a match (id class voxels coverage | best "
       "instances: id voxels shared IoU label object?)\n");
+  miss_tally tally;
   for (std::size_t g = 0; g < gt_voxels.size(); ++g) {
     if (!sel.gt_obj[g] || coverage[g] < 0.5 || m.gt_match[g] >= 0) continue;
+    const auto best = detail::largest(by_gt[g], 1);
+    if (best.empty())
+      tally.add(miss_cause::nothing);
+    else
+      tally.add(classify_miss(best[0], pred.voxels[best[0].pred].size(), gt_voxels[g],
+                              sel.pred_obj[best[0].pred] != 0));
     std::printf("  gt %zu %s %llu %.2f |", g,
                 detail::class_text(std::int32_t(s.class_of(std::uint32_t(g)))).c_str(),
                 static_cast<unsigned long long>(gt_voxels[g]), coverage[g]);
@@ -82,6 +127,7 @@ inline void explain_matching(const disc::sim::scene& s, const predicted_instance
                   static_cast<unsigned long long>(o.shared), iou(o));
     std::printf("\n");
   }
+  tally.print();
 }
 
 }  // namespace disc_demo

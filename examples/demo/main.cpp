@@ -51,6 +51,8 @@ inline disc::mapper_config demo_config(const options& o) {
   disc::mapper_config c;
   c.frontend.stride = o.stride;
   if (o.min_voxel_hits > 0) c.min_voxel_hits = static_cast<std::uint16_t>(o.min_voxel_hits);
+  for (const auto& s : o.settings)
+    disc_examples::apply_setting(c, s);
   return c;
 }
 

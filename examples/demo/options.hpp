@@ -2,10 +2,12 @@
 #pragma once
 
 #include "common/cli.hpp"
+#include "common/settings.hpp"
 
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace disc_demo {
 
@@ -13,7 +15,7 @@ constexpr const char* usage =
     "usage: disc_demo [--floors F] [--rooms R] [--objects K] [--frames N] [--seed S]\n"
     "                 [--noise on|off] [--backend host|cuda|auto] [--output DIR]\n"
     "                 [--width W --height H] [--stride S] [--coverage-stride S]\n"
-    "                 [--snapshot FILE.png] [--explain] [--min-voxel-hits N]\n"
+    "                 [--snapshot FILE.png] [--explain] [--min-voxel-hits N] [--set NAME=VALUE]\n"
     "Maps a synthetic building (F floors of R rooms with about K objects per room) from N frames\n"
     "of its exploration trajectory and scores the map against the ground truth.\n"
     "Defaults: 2 floors, 10 rooms per floor, 25 objects per room, 2000 frames, seed 1, noise on,\n"
@@ -25,7 +27,9 @@ constexpr const char* usage =
     "(the ground floor, below 2.2 m, coloured by instance). --explain lists every covered object\n"
     "that no instance matched, and every unmatched object instance, with their best overlaps.\n"
     "--min-voxel-hits N: finalize prunes the voxels of an instance that fewer than N of its\n"
-    "observations contained (mapper_config::min_voxel_hits; default the library's).\n";
+    "observations contained (mapper_config::min_voxel_hits; default the library's).\n"
+    "--set NAME=VALUE (repeatable) overrides one mapper_config threshold, e.g. assoc_dino=0.7\n"
+    "or dbscan_min_points=20 (examples/common/settings.hpp lists the names).\n";
 
 /// Frames of the default run on the host backend: 2000 frames of the default scene take too
 /// long on a small CPU (docs/demo.md has the measurements).
@@ -45,8 +49,9 @@ struct options {
   int coverage_stride = 2;
   std::string snapshot;
   bool explain = false;
-  int min_voxel_hits = 0;      ///< 0: the library's default
-  bool host_defaults = false;  ///< frames or stride were set to the host's defaults
+  int min_voxel_hits = 0;             ///< 0: the library's default
+  std::vector<std::string> settings;  ///< --set NAME=VALUE, in order
+  bool host_defaults = false;         ///< frames or stride were set to the host's defaults
 };
 
 inline options parse_args(int argc, char** argv) {
@@ -88,7 +93,9 @@ inline options parse_args(int argc, char** argv) {
       o.min_voxel_hits = parse<int>(value(), arg);
       if (o.min_voxel_hits < 1 || o.min_voxel_hits > 65535)
         throw usage_error{"--min-voxel-hits must be in [1, 65535]"};
-    } else if (arg == "--output")
+    } else if (arg == "--set")
+      o.settings.emplace_back(value());
+    else if (arg == "--output")
       o.output = value();
     else if (arg == "--backend")
       o.backend = value();
@@ -103,6 +110,10 @@ inline options parse_args(int argc, char** argv) {
     throw usage_error{"--backend is host, cuda or auto"};
   if (o.stride < 0 || o.stride > 16) throw usage_error{"--stride must be in [1, 16]"};
   if (o.frames == 0) throw usage_error{"--frames must be at least 1"};
+  disc::mapper_config scratch;  // a bad --set fails here, before any work
+  for (const auto& s : o.settings)
+    disc_examples::apply_setting(scratch, s);
+  disc::validate(scratch);
   if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
     throw usage_error{"--width and --height must be in [16, 8192]"};
   return o;

@@ -112,7 +112,7 @@ TEMPLATE_TEST_CASE("run_frontend on a plane with outliers", "[map]", DISC_TEST_P
                                     masks, cfg);
   REQUIRE(r.filtered.kept_count == 2);
   REQUIRE(r.filtered.host_verdicts[2] == disc::mask_verdict::small_area);
-  REQUIRE(r.dropped_segments == 0);
+  REQUIRE(r.dropped_segments(policy) == 0);
   const auto h = map_frontend_test::to_host(policy, r);
   const auto want = expected(s, cfg.voxel_size);
   REQUIRE(r.noise_voxels == 4);  // exactly the far pixels' voxels are noise

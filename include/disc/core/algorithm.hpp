@@ -207,6 +207,19 @@ std::size_t select_indices(const P& policy, std::size_t n, Out&& out_arg, Pred p
                               out.begin(), pred);
 }
 
+namespace detail {
+/// select_indices when the caller knows how many i in [0, n) satisfy pred: `out` holds exactly
+/// that many (the precondition, not checked). Nothing is read back, so the call does not block.
+template <execution_policy P, viewable Out, class Pred>
+void select_indices_known(const P& policy, std::size_t n, Out&& out_arg, Pred pred) {
+  using I = std::remove_const_t<element_t<Out>>;
+  auto out = as_view(out_arg);
+  if (n == 0 || out.empty()) return;
+  select_range_known(policy, "disc::select_indices", thrust::counting_iterator<I>(0), n,
+                     out.begin(), pred);
+}
+}  // namespace detail
+
 /// The number of elements with pred(x) true. Blocks until it is known.
 template <execution_policy P, viewable In, class Pred>
 std::size_t count_if(const P& policy, In&& in_arg, Pred pred) {

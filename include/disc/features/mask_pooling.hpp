@@ -88,7 +88,7 @@ template <execution_policy P, memory_space M>
 void pool_mask_stats(const P& policy, const mask_coverage<M>& cov, view<const float> d,
                      pooled_masks<M>& out) {
   buffer<mask_sums, M> sums(policy, cov.count);
-  reduce_segments(policy, cov.offsets.view(), cov.entries,
+  reduce_segments(policy, cov.offsets.view(),
                   mask_sum_terms{cov.patch.view(), cov.pixels.view(), cov.coverage.view(), d},
                   sums.view());
   for_each_index(policy, cov.count,

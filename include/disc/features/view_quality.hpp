@@ -188,7 +188,7 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
   const bool has_geometry = !geometry.offsets.empty();
   buffer<float, M> facing(policy, has_geometry ? pooled.count : 0);
   if (has_geometry)
-    detail::reduce_segments(policy, geometry.offsets, geometry.rays.size() / 3,
+    detail::reduce_segments(policy, geometry.offsets,
                             detail::facing_of_voxel{geometry.rays, geometry.normals},
                             facing.view());
   buffer<quality_factors, M> out(policy, pooled.count);

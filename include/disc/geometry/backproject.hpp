@@ -174,10 +174,9 @@ segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const p
   r.segment_count = segments;
   r.skipped_invalid_depth = counts.invalid;
   buffer<std::uint32_t, M> keys(policy, counts.valid);
-  r.pixel = buffer<std::uint32_t, M>(policy, el.masks.is_label_image() ? hw : counts.valid);
+  r.pixel = buffer<std::uint32_t, M>(policy, counts.valid);
   if (el.masks.is_label_image()) {
-    select_indices(policy, hw, r.pixel.view(), has_depth_point{el, depth, 0});
-    r.pixel.resize(policy, counts.valid);
+    detail::select_indices_known(policy, hw, r.pixel.view(), has_depth_point{el, depth, 0});
     for_each_index(policy, counts.valid, write_pixel_segment{el, keys.view(), r.pixel.view()});
     // stable: pixel order within a segment; one radix pass for up to 255 segments
     detail::sort_by_key_bits(policy, keys.view(), r.pixel.view(), detail::key_bits_for(segments));

@@ -32,14 +32,31 @@ struct frontend_config {
   float voxel_size = 0.025f;       ///< metres
 };
 
+namespace detail {
+/// 1 when CSR segment s is empty.
+struct is_empty_segment {
+  view<const std::uint32_t> offsets;
+  DISC_HD std::size_t operator()(std::size_t s) const {
+    return offsets[s] == offsets[s + 1] ? 1 : 0;
+  }
+};
+}  // namespace detail
+
 /// What the front end made of one frame, in the policy's memory space.
 template <memory_space M>
 struct frontend_result {
-  mask_filter_result<M> filtered;    ///< per mask: statistics, verdicts, segment
-  segment_points<M> points;          ///< per segment: back-projected points
-  segment_voxels<M> voxels;          ///< per segment: the voxels of its largest cluster
-  std::size_t noise_voxels = 0;      ///< voxels outside their segment's kept cluster
-  std::size_t dropped_segments = 0;  ///< segments left without voxels
+  mask_filter_result<M> filtered;  ///< per mask: statistics, verdicts, segment
+  segment_points<M> points;        ///< per segment: back-projected points
+  segment_voxels<M> voxels;        ///< per segment: the voxels of its largest cluster
+  std::size_t noise_voxels = 0;    ///< voxels outside their segment's kept cluster
+
+  /// Segments left without voxels, counted when asked (a read back; the mapper never asks).
+  template <policy_for<M> P>
+  [[nodiscard]] std::size_t dropped_segments(const P& policy) const {
+    return transform_reduce(policy, voxels.segment_count,
+                            detail::is_empty_segment{voxels.offsets.view()}, std::size_t{0},
+                            plus{});
+  }
 };
 
 namespace detail {
@@ -160,9 +177,6 @@ frontend_result<memory_space_t<P>> run_frontend(const P& policy, const pinhole_c
     detail::largest_cluster_flags(policy, db, r.voxels.offsets.view(), keep.view());
     r.noise_voxels = detail::compact_segment_voxels(policy, r.voxels, keep.view());
   }
-  const auto off = to_host(policy, r.voxels.offsets);
-  for (std::size_t s = 0; s + 1 < off.size(); ++s)
-    r.dropped_segments += off[s] == off[s + 1];
   return r;
 }
 

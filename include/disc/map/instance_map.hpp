@@ -232,6 +232,13 @@ class instance_map {
   /// (map unchanged either way).
   template <policy_for<M> P>
   saved_state save_state(const P& policy, view<const std::uint32_t> ids) const {
+    buffer<std::uint32_t, M> existing(policy, ids.size());
+    existing.resize(policy, copy_if(policy, ids, existing, detail::is_existing_id{size_}));
+    return save_state(policy, unchecked, existing.view());
+  }
+  /// save_state of `ids` that are all below size() (see disc::unchecked_t): no filtering pass.
+  template <policy_for<M> P>
+  saved_state save_state(const P& policy, unchecked_t, view<const std::uint32_t> ids) const {
     saved_state s{buffer<std::uint32_t, M>(policy, ids.size()),
                   {},
                   {},
@@ -241,7 +248,7 @@ class instance_map {
                   alive_,
                   heap_used_,
                   live_voxels_};
-    s.ids.resize(policy, copy_if(policy, ids, s.ids, detail::is_existing_id{size_}));
+    copy(policy, ids, s.ids);
     s.records = buffer<instance_record, M>(policy, s.ids.size());
     gather(policy, s.ids.view(), records(), s.records);
     // The ids are below size(), so below a bank's size too when it has a row per id: no filter.

@@ -212,7 +212,10 @@ class mapper {
     nv.hits = map_.hits();
     buffer<std::uint32_t, memory_space> every(policy_, save_all ? map_.size() : 0);
     sequence(policy_, every, 0u);
-    const auto saved = map_.save_state(policy_, save_all ? every.view() : touched.view());
+    // The touched ids are sorted and end with the plan's new ids: the rest exist.
+    const auto saved = map_.save_state(
+        policy_, unchecked,
+        save_all ? every.view() : touched.view().first(touched.size() - plan.new_instances));
     try {
       if (changes) {
         st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);

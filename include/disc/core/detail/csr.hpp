@@ -79,13 +79,21 @@ struct write_range_size {
   }
 };
 
+/// Fills offsets (n + 1 entries) for n ranges of sizes size_of(r), for a caller that knows the
+/// total: asynchronous.
+template <class P, class SizeOf>
+void range_offsets_known(const P& policy, std::size_t n, SizeOf size_of,
+                         view<std::uint32_t> offsets) {
+  for_each_index(policy, n + 1, write_range_size<SizeOf>{n, size_of, offsets});
+  exclusive_scan(policy, offsets, offsets, 0u);
+}
+
 /// Fills offsets (n + 1 entries) for n ranges of sizes size_of(r) and returns their total.
 /// Blocks for the total.
 template <class P, class SizeOf>
 std::size_t range_offsets(const P& policy, std::size_t n, SizeOf size_of,
                           view<std::uint32_t> offsets) {
-  for_each_index(policy, n + 1, write_range_size<SizeOf>{n, size_of, offsets});
-  exclusive_scan(policy, offsets, offsets, 0u);
+  range_offsets_known(policy, n, size_of, offsets);
   return to_host(policy, offsets.subview(n, 1))[0];
 }
 

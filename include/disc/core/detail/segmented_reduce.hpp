@@ -1,40 +1,28 @@
-// Segmented reductions: one value per CSR segment (or per row of a dense matrix) from all of the
-// machine's threads. The per-segment loops they replace ran one thread per segment, which on a
-// GPU leaves a frame's 50 masks on 50 threads that each walk thousands of elements. On the host,
-// where a thread per segment is the cache-friendly order and Thrust's generic reduce_by_key makes
-// several passes with temporaries, the segments are reduced one per loop iteration instead.
+// Segmented reductions: one value per CSR segment (or per row of a dense matrix). On CUDA, CUB's
+// segmented reduction gives each segment a block (a thread per segment would leave a frame's 50
+// masks on 50 threads that each walk thousands of elements) and reads nothing back, so the host
+// does not wait. On the host, where a thread per segment is the cache-friendly order, the
+// segments are reduced one per loop iteration.
 #pragma once
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/csr.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
+#include <disc/core/detail/value_calls.hpp>
 #include <disc/core/numeric.hpp>
 
 #include <thrust/iterator/counting_iterator.h>
 #include <thrust/iterator/transform_iterator.h>
-#include <thrust/reduce.h>
 
 #include <cstddef>
 #include <cstdint>
 
+#if DISC_HAS_CUDA
+#include <cub/device/device_segmented_reduce.cuh>
+#endif
+
 namespace disc::detail {
-
-/// The CSR segment of element i (a named functor: Thrust keeps it in an iterator type).
-struct segment_of_element {
-  view<const std::uint32_t> offsets;
-  DISC_HD std::uint32_t operator()(std::size_t i) const {
-    return segment_of(offsets, static_cast<std::int64_t>(i));
-  }
-};
-
-/// The row of element i of a row-major matrix with `cols` columns.
-struct row_of_element {
-  std::size_t cols;
-  DISC_HD std::uint32_t operator()(std::size_t i) const {
-    return static_cast<std::uint32_t>(i / cols);
-  }
-};
 
 /// out[s] = the op-reduction of f(i) over [begin(s), end(s)), or `empty`: one segment per
 /// iteration, the host's form of the reductions below.
@@ -72,47 +60,73 @@ struct row_bounds {
   DISC_HD std::size_t end(std::size_t s) const { return (s + 1) * cols; }
 };
 
-/// Reduces f(i) over the runs of equal key(i) for i in [0, n); writes each run's key and value
-/// and returns the number of runs. Blocks for the count.
-template <class P, class Key, class F, class T, class Op>
-std::size_t reduce_runs(const P& policy, std::size_t n, Key key, F f, Op op,
-                        view<std::uint32_t> keys_out, view<T> values_out) {
-  if (n == 0) return 0;
-  return with_thrust(policy, "disc::reduce_segments", [&](auto&& tp) {
-    const thrust::counting_iterator<std::size_t> first(0);
-    auto k = thrust::make_transform_iterator(first, key);
-    auto v = thrust::make_transform_iterator(first, f);
-    const auto ends = thrust::reduce_by_key(tp, k, k + static_cast<std::ptrdiff_t>(n), v,
-                                            keys_out.begin(), values_out.begin(), equal_to{}, op);
-    return static_cast<std::size_t>(ends.first - keys_out.begin());
-  });
+/// Segment s = [begin[s], begin[s] + count[s]).
+struct span_bounds {
+  view<const std::uint32_t> first, count;
+  DISC_HD std::size_t begin(std::size_t s) const { return first[s]; }
+  DISC_HD std::size_t end(std::size_t s) const { return std::size_t{first[s]} + count[s]; }
+  DISC_HD std::size_t operator()(std::size_t s) const { return end(s); }  // CUB's end offsets
+};
+
+/// The first element of row s of a row-major matrix with `cols` columns (CUB's segment offsets).
+struct row_start {
+  std::size_t cols;
+  DISC_HD std::size_t operator()(std::size_t s) const { return s * cols; }
+};
+
+#if DISC_HAS_CUDA
+/// out[s] = op over f(i), i in [begin[s], end[s]), seeded with `init`, for the out.size()
+/// segments: one CUB segmented reduction, no value read back, so the stream is not waited on.
+template <class F, class T, class Op, class Begin, class End>
+void segmented_reduce(const cuda& policy, F f, view<T> out, T init, Op op, Begin begin, End end) {
+  const thrust::counting_iterator<std::size_t> first(0);
+  const auto values = thrust::make_transform_iterator(first, f);
+  cub_run(policy, "disc::reduce_segments", "cub::DeviceSegmentedReduce::Reduce", 0,
+          [&](void* temp, std::size_t& bytes, unsigned char*) {
+            return cub::DeviceSegmentedReduce::Reduce(temp, bytes, values, out.data(),
+                                                      static_cast<std::int64_t>(out.size()), begin,
+                                                      end, op, init, policy.stream());
+          });
 }
+#endif
 
 /// out[s] = the op-reduction of f(i) over segment s, i in [offsets[s], offsets[s + 1]), or
-/// `empty` for a segment without elements. offsets holds out.size() + 1 nondecreasing values
-/// ending at `total` (the caller's invariant; not checked). Blocks.
+/// `empty` for a segment without elements; `empty` must be op's identity (CUDA seeds every
+/// segment with it). offsets holds out.size() + 1 nondecreasing values (the caller's invariant;
+/// not checked). Asynchronous.
 template <class P, class F, class T, class Op = plus>
-void reduce_segments(const P& policy, view<const std::uint32_t> offsets, std::size_t total, F f,
-                     view<T> out, T empty = T{}, Op op = {}) {
+void reduce_segments(const P& policy, view<const std::uint32_t> offsets, F f, view<T> out,
+                     T empty = T{}, Op op = {}) {
+  if (out.empty()) return;
   if constexpr (!is_cuda_policy_v<P>) {
-    static_cast<void>(total);
     for_each_index(policy, out.size(),
                    reduce_each_segment<csr_bounds, F, T, Op>{{offsets}, f, out, empty, op});
   } else {
-    using M = memory_space_t<P>;
-    fill(policy, out, empty);
-    if (total == 0 || out.empty()) return;
-    const std::size_t most = total < out.size() ? total : out.size();
-    buffer<std::uint32_t, M> keys(policy, most);
-    buffer<T, M> values(policy, most);
-    const std::size_t runs =
-        reduce_runs(policy, total, segment_of_element{offsets}, f, op, keys.view(), values.view());
-    scatter(policy, values.view().first(runs), keys.view().first(runs), out);
+    segmented_reduce(policy, f, out, empty, op, offsets.data(), offsets.data() + 1);
+  }
+}
+
+/// out[s] = the op-reduction of f(i) over i in [first[s], first[s] + count[s]) (spans may
+/// overlap or leave gaps), or `empty` for an empty span; `empty` must be op's identity.
+/// Asynchronous.
+template <class P, class F, class T, class Op = plus>
+void reduce_spans(const P& policy, view<const std::uint32_t> first, view<const std::uint32_t> count,
+                  F f, view<T> out, T empty = T{}, Op op = {}) {
+  if (out.empty()) return;
+  const span_bounds spans{first, count};
+  if constexpr (!is_cuda_policy_v<P>) {
+    for_each_index(policy, out.size(),
+                   reduce_each_segment<span_bounds, F, T, Op>{spans, f, out, empty, op});
+  } else {
+    const auto ends =
+        thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), spans);
+    segmented_reduce(policy, f, out, empty, op, first.data(), ends);
   }
 }
 
 /// out[r] = the op-reduction of f(r * cols + c) over c in [0, cols), for the out.size() rows of
-/// a row-major matrix; `empty` for every row when cols is 0. Blocks.
+/// a row-major matrix; `empty` for every row when cols is 0. `empty` must be op's identity.
+/// Asynchronous.
 template <class P, class F, class T, class Op = plus>
 void reduce_rows(const P& policy, std::size_t cols, F f, view<T> out, T empty = T{}, Op op = {}) {
   if (cols == 0 || out.empty()) {
@@ -123,8 +137,9 @@ void reduce_rows(const P& policy, std::size_t cols, F f, view<T> out, T empty = 
     for_each_index(policy, out.size(),
                    reduce_each_segment<row_bounds, F, T, Op>{{cols}, f, out, empty, op});
   } else {
-    buffer<std::uint32_t, memory_space_t<P>> keys(policy, out.size());
-    reduce_runs(policy, out.size() * cols, row_of_element{cols}, f, op, keys.view(), out);
+    const auto starts =
+        thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), row_start{cols});
+    segmented_reduce(policy, f, out, empty, op, starts, starts + 1);
   }
 }
 

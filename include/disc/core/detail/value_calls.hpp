@@ -33,20 +33,35 @@ struct count_of {
 };
 
 #if DISC_HAS_CUDA
+/// Runs a CUB algorithm `run(temp, temp_bytes, head)` on the policy's stream without waiting:
+/// its temporaries follow `head_bytes` (a multiple of 256, keeping them aligned) of device
+/// scratch for what the call leaves in device memory. The scratch is returned; freeing it is
+/// stream-ordered.
+template <class Run>
+buffer<unsigned char, device_memory> cub_run(const cuda& policy, std::string_view where,
+                                             std::string_view call, std::size_t head_bytes,
+                                             Run run) {
+  std::size_t temp_bytes = 0;
+  check_cuda(run(nullptr, temp_bytes, nullptr), where, call);
+  buffer<unsigned char, device_memory> scratch(policy, head_bytes + temp_bytes);
+  check_cuda(run(scratch.data() + head_bytes, temp_bytes, scratch.data()), where, call);
+  return scratch;
+}
+
 /// Runs a CUB algorithm `run(temp, temp_bytes, result)` that leaves one value of type R in device
 /// memory, and returns it: CUB's temporaries and the result share one block of the policy's
 /// memory, then one copy back and one synchronisation.
 template <class R, class Run>
 R cub_value(const cuda& policy, std::string_view where, std::string_view call, Run run) {
-  std::size_t temp_bytes = 0;
-  check_cuda(run(nullptr, temp_bytes, static_cast<R*>(nullptr)), where, call);
-  constexpr std::size_t head = 256;  // keeps CUB's temporaries 256-byte aligned
-  buffer<unsigned char, device_memory> scratch(policy, head + temp_bytes);
-  R* result = reinterpret_cast<R*>(scratch.data());
-  check_cuda(run(scratch.data() + head, temp_bytes, result), where, call);
+  static_assert(sizeof(R) <= 256);
+  const auto scratch =
+      cub_run(policy, where, call, 256, [&](void* temp, std::size_t& bytes, unsigned char* head) {
+        return run(temp, bytes, reinterpret_cast<R*>(head));
+      });
   R value{};
-  check_cuda(cudaMemcpyAsync(&value, result, sizeof(R), cudaMemcpyDeviceToHost, policy.stream()),
-             where, "cudaMemcpyAsync");
+  check_cuda(
+      cudaMemcpyAsync(&value, scratch.data(), sizeof(R), cudaMemcpyDeviceToHost, policy.stream()),
+      where, "cudaMemcpyAsync");
   check_cuda(cudaStreamSynchronize(policy.stream()), where, "cudaStreamSynchronize");
   return value;
 }
@@ -69,6 +84,13 @@ std::size_t select_range(const host& policy, std::string_view where, It first, s
     return static_cast<std::size_t>(
         thrust::copy_if(tp, first, first + static_cast<std::ptrdiff_t>(n), out, pred) - out);
   });
+}
+
+/// select_range for a caller that knows the count: nothing is read back.
+template <class It, class Out, class Pred>
+void select_range_known(const host& policy, std::string_view where, It first, std::size_t n,
+                        Out out, Pred pred) {
+  static_cast<void>(select_range(policy, where, first, n, out, pred));
 }
 
 /// Writes, in order, first[i] for the i in [0, n) with pred(flags[i]) to `out`; returns how
@@ -100,6 +122,17 @@ std::size_t select_range(const cuda& policy, std::string_view where, It first, s
         return cub::DeviceSelect::If(temp, bytes, first, out, count, static_cast<std::int64_t>(n),
                                      pred, policy.stream());
       }));
+}
+
+template <class It, class Out, class Pred>
+void select_range_known(const cuda& policy, std::string_view where, It first, std::size_t n,
+                        Out out, Pred pred) {
+  cub_run(policy, where, "cub::DeviceSelect::If", 256,
+          [&](void* temp, std::size_t& bytes, unsigned char* head) {
+            return cub::DeviceSelect::If(temp, bytes, first, out,
+                                         reinterpret_cast<std::int64_t*>(head),
+                                         static_cast<std::int64_t>(n), pred, policy.stream());
+          });
 }
 
 template <class It, class Flags, class Out, class Pred>

@@ -49,6 +49,7 @@ struct kept_point_census {
     if (!src.keep.empty() && src.keep[i] == 0) return c;
     voxel_key k;
     const voxel_status st = voxel_of(src.points[i], src.voxel_size, k);
+    c.ok = st == voxel_status::ok ? 1u : 0u;
     c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
     c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
     if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
@@ -105,9 +106,9 @@ struct write_voxel_bits {
 template <class P, class M = memory_space_t<P>>
 buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_point_source& src,
                                              const point_census& c, std::uint32_t segments) {
-  buffer<std::uint32_t, M> ids(policy, src.points.size());
-  const std::size_t m = select_indices(policy, src.points.size(), ids, is_kept_point{src});
-  ids.resize(policy, m);
+  const std::size_t m = c.ok;  // the census counted the kept points with a voxel
+  buffer<std::uint32_t, M> ids(policy, m);
+  detail::select_indices_known(policy, src.points.size(), ids, is_kept_point{src});
   buffer<std::uint64_t, M> keys(policy, m);
   if (frame_key_code::fits(c.lo, c.hi)) {
     const frame_key_code code{c.lo, std::uint32_t(c.hi.y - c.lo.y + 1),

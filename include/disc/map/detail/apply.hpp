@@ -180,27 +180,6 @@ struct bank_updates {
   target_groups<M> fused_groups, merged_groups;  // of fused_into and merged_into, for every bank
 };
 
-/// Whether changed node nodes[j] is an instance (below a) merged into another survivor.
-struct is_merged_node {
-  std::uint32_t a;
-  view<const std::uint32_t> nodes;
-  view<const std::uint32_t> survivor;
-  view<const std::uint32_t> active;
-  DISC_HD bool operator()(std::uint32_t j) const {
-    return nodes[j] < a && active[nodes[j]] != survivor[j];
-  }
-};
-
-/// The positions j in plan.nodes of instances merged into another, written to `pick`; returns
-/// how many.
-template <class P, class M>
-std::size_t merged_nodes(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
-                         buffer<std::uint32_t, M>& pick) {
-  const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
-  return select_indices(policy, plan.nodes.size(), pick,
-                        is_merged_node{a, plan.nodes.view(), plan.survivor.view(), nv.active});
-}
-
 /// ids[i] = the instance id of changed node nodes[at[i]].
 struct instance_id_at {
   view<std::uint32_t> ids;
@@ -211,20 +190,19 @@ struct instance_id_at {
 };
 
 /// The ids a plan changes: its survivors (new ids included) and the instances merged away;
-/// sorted, unique.
+/// sorted. Unique without a pass: a merged instance belongs to one component and is not its
+/// survivor, and survivors are unique.
 template <class P, class M>
 buffer<std::uint32_t, M> touched_ids(const P& policy, const node_voxels& nv,
                                      const frame_plan<M>& plan,
                                      view<const std::uint32_t> survivors) {
-  buffer<std::uint32_t, M> pick(policy, plan.nodes.size());
-  const std::size_t nm = merged_nodes(policy, nv, plan, pick);
+  const std::size_t nm = plan.merged_at.size();
   const std::size_t r = survivors.size();
   buffer<std::uint32_t, M> ids(policy, r + nm);
   for_each_indices(policy, copy_loop(survivors, ids.view().first(r)),
                    index_loop{nm, instance_id_at{ids.view().subview(r, nm), nv.active,
-                                                 plan.nodes.view(), pick.view().first(nm)}});
+                                                 plan.nodes.view(), plan.merged_at.view()}});
   sort_bits(policy, ids.view(), plan.id_bits());
-  ids.resize(policy, unique(policy, ids));
   return ids;
 }
 
@@ -249,12 +227,13 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
   auto cn = plan.nodes.view();
   auto nr = plan.new_roots.view();
   bank_updates<M> u{nr, {}, {}, {}, {}, {}, {}};
-  buffer<std::uint32_t, M> pick(policy, plan.nodes.size()), pick_merged(policy, plan.nodes.size());
-  // Segments that joined an existing instance or a new one they do not found.
-  const std::size_t nf =
-      select_indices(policy, plan.nodes.size(), pick, is_fused_segment{cn, a, nr});
-  const std::size_t nm = merged_nodes(policy, nv, plan, pick_merged);
-  const auto fv = pick.view().first(nf), mv = pick_merged.view().first(nm);
+  // Segments that joined an existing instance or a new one they do not found: every segment
+  // node is changed, and the new roots are segment nodes, so their number is known.
+  const std::size_t nf = nv.nodes() - a - plan.new_instances;
+  const std::size_t nm = plan.merged_at.size();
+  buffer<std::uint32_t, M> pick(policy, nf);
+  detail::select_indices_known(policy, plan.nodes.size(), pick, is_fused_segment{cn, a, nr});
+  const view<const std::uint32_t> fv = pick.view(), mv = plan.merged_at.view();
   u.fused = buffer<std::uint32_t, M>(policy, nf);
   u.fused_into = buffer<std::uint32_t, M>(policy, nf);
   u.merged = buffer<std::uint32_t, M>(policy, nm);

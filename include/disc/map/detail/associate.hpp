@@ -166,6 +166,7 @@ struct frame_plan {
   buffer<std::uint32_t, M> nodes;      ///< changed nodes, ascending
   buffer<std::uint32_t, M> survivor;   ///< per changed node: its component's id
   buffer<std::uint32_t, M> new_roots;  ///< segment nodes that found a new instance, ascending
+  buffer<std::uint32_t, M> merged_at;  ///< positions in nodes of instances merged into another
   std::size_t new_instances = 0;
   std::uint32_t id_end = 0;  ///< every id the plan names is below it (the map's size after)
 
@@ -220,6 +221,17 @@ struct survivor_of_node {
   }
 };
 
+/// Whether changed node nodes[j] is an instance (below a) merged into another survivor.
+struct is_merged_node {
+  std::uint32_t a;
+  view<const std::uint32_t> nodes;
+  view<const std::uint32_t> survivor;
+  view<const std::uint32_t> active;
+  DISC_HD bool operator()(std::uint32_t j) const {
+    return nodes[j] < a && active[nodes[j]] != survivor[j];
+  }
+};
+
 /// The survivors of the changed nodes; new instances get ids first_new, first_new + 1, ... in
 /// the order of their smallest segment node.
 template <class P, class M = memory_space_t<P>>
@@ -245,6 +257,10 @@ frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, view<const std:
   plan.survivor = buffer<std::uint32_t, M>(policy, changed);
   for_each_index(policy, changed,
                  survivor_of_node{plan.survivor.view(), plan.nodes.view(), root, a, nv.active, ni});
+  plan.merged_at = buffer<std::uint32_t, M>(policy, changed);
+  plan.merged_at.resize(policy, select_indices(policy, changed, plan.merged_at,
+                                               is_merged_node{a, plan.nodes.view(),
+                                                              plan.survivor.view(), nv.active}));
   return plan;
 }
 

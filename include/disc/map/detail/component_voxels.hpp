@@ -353,7 +353,8 @@ void place_voxels(const P& policy, const node_voxels& nv, const component_parts&
   auto oh = out.hits.view();
   auto st = out.start.view();
   buffer<std::uint32_t, M> base_offsets(policy, r + 1);
-  const std::size_t bases = range_offsets(policy, r, base_voxel_count{cp}, base_offsets.view());
+  const std::size_t bases = out.keys.size() - b.added.size();  // the rest are added voxels
+  range_offsets_known(policy, r, base_voxel_count{cp}, base_offsets.view());
   for_each_range_element(policy, base_offsets.view(), bases,
                          place_base_voxel{cp, nv.hits, st, ov, oh});
   for_each_index(

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <disc/core/detail/accessible.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/features/distinctiveness.hpp>
 #include <disc/features/mask_pooling.hpp>
 #include <disc/features/view_quality.hpp>
@@ -51,23 +52,13 @@ struct segment_node_of {
   }
 };
 
-/// The voxels of segment node j.
-struct segment_node_voxels {
-  view<std::uint32_t> count;
-  DISC_HD std::uint32_t operator()(std::size_t j) const { return count[j]; }
-};
-
-/// Entry t, voxel k of segment node j: its owner j and cube.
-struct segment_voxel_cube {
+/// The cube of front-end voxel i.
+struct voxel_cube_of {
   view<const voxel_key> keys;
-  view<std::uint32_t> begin;
   float size;
-  view<std::uint32_t> owner;
-  view<aabb<float>> cubes;
-  DISC_HD void operator()(std::uint32_t j, std::uint32_t k, std::size_t t) const {
-    const vec3f lo = keys[begin[j] + k].corner(size);
-    owner[t] = j;
-    cubes[t] = {lo, lo + vec3f{size, size, size}};
+  DISC_HD aabb<float> operator()(std::size_t i) const {
+    const vec3f lo = keys[i].corner(size);
+    return {lo, lo + vec3f{size, size, size}};
   }
 };
 
@@ -89,17 +80,9 @@ segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
   for_each_index(
       policy, n,
       segment_node_of{off, ids.view(), fe.filtered.kept.view(), bv, cv, out.mask.view()});
-  buffer<std::uint32_t, M> offsets(policy, n + 1);
-  const std::size_t total = range_offsets(policy, n, segment_node_voxels{cv}, offsets.view());
-  buffer<std::uint32_t, M> owner(policy, total), unique_owner(policy, total);
-  buffer<aabb<float>, M> cubes(policy, total);
-  for_each_range_element(policy, offsets.view(), total,
-                         segment_voxel_cube{fe.voxels.keys.view(), bv, fe.voxels.voxel_size,
-                                            owner.view(), cubes.view()});
-  buffer<aabb<float>, M> boxes(policy, total);
-  reduce_by_key(policy, owner, cubes, unique_owner, boxes, box_union{});
-  boxes.resize(policy, n);
-  out.boxes = std::move(boxes);
+  reduce_spans(policy, view<const std::uint32_t>(bv), view<const std::uint32_t>(cv),
+               voxel_cube_of{fe.voxels.keys.view(), fe.voxels.voxel_size}, out.boxes.view(),
+               aabb<float>::empty(), box_union{});
   return out;
 }
 

@@ -25,6 +25,7 @@ struct voxel_accumulator {
 /// Counts non-finite points, finds the first finite point whose voxel is out of range, and bounds
 /// the voxel coordinates of the others.
 struct point_census {
+  std::uint64_t ok = 0;  ///< points with a voxel
   std::uint64_t non_finite = 0;
   std::uint64_t first_out_of_range = ~std::uint64_t(0);
   vec3<std::int32_t> lo{voxel_key::max_coordinate, voxel_key::max_coordinate,
@@ -33,7 +34,7 @@ struct point_census {
                         voxel_key::min_coordinate};
   DISC_HD friend point_census operator+(point_census a, point_census b) {
     return {
-        a.non_finite + b.non_finite,
+        a.ok + b.ok, a.non_finite + b.non_finite,
         a.first_out_of_range < b.first_out_of_range ? a.first_out_of_range : b.first_out_of_range,
         min(a.lo, b.lo), max(a.hi, b.hi)};
   }
@@ -47,6 +48,7 @@ struct census_of_point {
     voxel_key k;
     voxel_status st = voxel_of(points[i], voxel_size, k);
     point_census c;
+    c.ok = st == voxel_status::ok ? 1u : 0u;
     c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
     c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
     if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();

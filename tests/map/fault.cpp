@@ -167,6 +167,17 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
     h[h.size() / 2] = std::numeric_limits<float>::quiet_NaN();
     return disc::to_buffer(policy, h);
   }();
+  const auto nan_inf_dino = [&] {
+    auto h = disc::to_host(policy, f1.dino);
+    h[3] = std::numeric_limits<float>::quiet_NaN();
+    h[h.size() - 1] = -std::numeric_limits<float>::infinity();
+    return disc::to_buffer(policy, h);
+  }();
+  const auto inf_global = [&] {
+    auto h = disc::to_host(policy, f1.input().clip.global_embedding);
+    h.back() = std::numeric_limits<float>::infinity();
+    return disc::to_buffer(policy, h);
+  }();
   const auto bad_labels = [&] {
     auto h = disc::to_host(policy, f1.labels);
     h[h.size() / 2] = static_cast<std::int32_t>(f1.masks) + 1;
@@ -269,6 +280,21 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
     b.spoil(in);
     REQUIRE_THROWS_AS(m.integrate(in), disc::error);
     REQUIRE(m.frames() == 1);
+    REQUIRE(first_difference(saved_bytes(policy, m, dir), before) == -1);
+  }
+  // One scan counts the non-finite values of all three feature arrays; the error names the array.
+  const std::pair<std::function<void(frame_in&)>, const char*> named[] = {
+      {[&](frame_in& in) { in.dino.features = nan_inf_dino; },
+       "the DINO grid's features holds 2 non-finite values"},
+      {[&](frame_in& in) { in.clip.features = nan_grid; },
+       "the CLIP grid's features holds 1 non-finite values"},
+      {[&](frame_in& in) { in.clip.global_embedding = inf_global; },
+       "the CLIP grid's global_embedding holds 1 non-finite values"},
+  };
+  for (const auto& [spoil, says] : named) {
+    auto in = f1.input();
+    spoil(in);
+    disc_test::require_disc_error([&] { m.integrate(in); }, says);
     REQUIRE(first_difference(saved_bytes(policy, m, dir), before) == -1);
   }
   // The rejected frames left nothing behind: the good frame gives what it gives on a mapper

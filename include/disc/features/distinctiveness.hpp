@@ -70,16 +70,21 @@ struct square_root {
   DISC_HD float operator()(float sq) const { return sqrtf(sq); }
 };
 
-/// x * scale.
-struct scaled_by {
-  float scale;
-  DISC_HD float operator()(float x) const { return x * scale; }
+/// x / (the mean of the n values summing to total[0] + epsilon); 0 when that scale is not
+/// finite (a constant grid with epsilon = 0: every residual is 0, so D is 0, not 0/0).
+struct scaled_by_mean {
+  view<const float> total;
+  float n, epsilon;
+  DISC_HD float operator()(float x) const {
+    const float scale = 1.0f / (total[0] / n + epsilon);
+    return scale < INFINITY ? x * scale : 0.0f;
+  }
 };
 }  // namespace detail
 
 /// Writes D (rows * cols floats, row-major like the grid) to `out`, which must be in the policy's
 /// memory space. Throws `disc::error` ("disc::distinctiveness: ...") when the grid is invalid (see
-/// `validate`), when out.size() != rows * cols, or when epsilon is negative or not finite. Blocks.
+/// `validate`), when out.size() != rows * cols, or when epsilon is negative or not finite.
 template <execution_policy P, feature_scalar T, viewable Out>
 void distinctiveness(const P& policy, const patch_grid<T>& grid, Out&& out_arg,
                      const distinctiveness_config& config = {}) {
@@ -106,14 +111,11 @@ void distinctiveness(const P& policy, unchecked_t, const patch_grid<T>& grid, Ou
   detail::reduce_rows(policy, channels,
                       detail::squared_residual<T>{grid.features, mean.view(), channels}, out);
   transform(policy, out, out, detail::square_root{});
-  const float total = reduce(policy, out, 0.0f);
-  const float scale = 1.0f / (total / static_cast<float>(patches) + config.epsilon);
-  if (!(scale < INFINITY)) {
-    // A constant grid with epsilon = 0: every residual is 0, so D is 0, not 0/0.
-    fill(policy, out, 0.0f);
-    return;
-  }
-  transform(policy, out, out, detail::scaled_by{scale});
+  // The total stays in the policy's memory: nothing here waits for the device.
+  buffer<float, memory_space_t<P>> total(policy, 1);
+  detail::reduce_range_into(policy, where, out.begin(), patches, 0.0f, plus{}, total.data());
+  transform(policy, out, out,
+            detail::scaled_by_mean{total.view(), static_cast<float>(patches), config.epsilon});
 }
 
 }  // namespace disc

@@ -75,6 +75,14 @@ T reduce_range(const host& policy, std::string_view where, It first, std::size_t
   });
 }
 
+/// reduce_range written to result[0] (memory of the policy) instead of returned: on CUDA the
+/// value stays on the device and the host does not wait.
+template <class It, class T, class Op>
+void reduce_range_into(const host& policy, std::string_view where, It first, std::size_t n, T init,
+                       Op op, T* result) {
+  *result = reduce_range(policy, where, first, n, init, op);
+}
+
 /// Writes, in order, the elements x of [first, first + n) with pred(x) to `out` and returns how
 /// many.
 template <class It, class Out, class Pred>
@@ -122,6 +130,16 @@ std::size_t select_range(const cuda& policy, std::string_view where, It first, s
         return cub::DeviceSelect::If(temp, bytes, first, out, count, static_cast<std::int64_t>(n),
                                      pred, policy.stream());
       }));
+}
+
+template <class It, class T, class Op>
+void reduce_range_into(const cuda& policy, std::string_view where, It first, std::size_t n, T init,
+                       Op op, T* result) {
+  cub_run(policy, where, "cub::DeviceReduce::Reduce", 0,
+          [&](void* temp, std::size_t& bytes, unsigned char*) {
+            return cub::DeviceReduce::Reduce(temp, bytes, first, result, n, op, init,
+                                             policy.stream());
+          });
 }
 
 template <class It, class Out, class Pred>

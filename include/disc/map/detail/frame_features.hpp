@@ -210,6 +210,28 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
   return out;
 }
 
+/// Non-finite values in the frame's DINO features, CLIP features and CLIP global embedding.
+struct frame_non_finite {
+  std::size_t dino = 0, clip = 0, global = 0;
+  DISC_HD friend frame_non_finite operator+(frame_non_finite a, frame_non_finite b) {
+    return {a.dino + b.dino, a.clip + b.clip, a.global + b.global};
+  }
+};
+
+/// Value i of the three arrays one after the other, counted where it is not finite: one scan
+/// (and one read back) for all three.
+template <class T>
+struct frame_non_finite_at {
+  view<const T> dino, clip, global;
+  [[nodiscard]] std::size_t size() const { return dino.size() + clip.size() + global.size(); }
+  DISC_HD frame_non_finite operator()(std::size_t i) const {
+    if (i < dino.size()) return {is_non_finite_at<T>{dino}(i), 0, 0};
+    i -= dino.size();
+    if (i < clip.size()) return {0, is_non_finite_at<T>{clip}(i), 0};
+    return {0, 0, is_non_finite_at<T>{global}(i - clip.size())};
+  }
+};
+
 /// The frame's checks against itself and the map (the front end checks depth, masks and pose).
 template <class P, class T, class M>
 void validate_frame(const P& policy, const frame_input<T>& f, const instance_map<M>& map,
@@ -232,8 +254,18 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
           "the colour image has " + std::to_string(f.colour.size())
               + " bytes, not width x height x 3 = " + std::to_string(f.camera.pixel_count() * 3));
   require_accessible(policy, f.colour, where, "colour image");
-  validate(policy, f.dino, where);
-  validate(policy, f.clip, where, true);
+  validate(policy, unchecked, f.dino, where);
+  validate(policy, unchecked, f.clip, where, true);
+  const frame_non_finite_at<T> at{f.dino.features, f.clip.features, f.clip.global_embedding};
+  const auto bad = transform_reduce(policy, at.size(), at, frame_non_finite{}, plus{});
+  auto report = [&](std::size_t n, const char* name) {
+    if (n != 0)
+      throw error(where, std::string(name) + " holds " + std::to_string(n)
+                             + " non-finite values (NaN or infinity)");
+  };
+  report(bad.dino, "the DINO grid's features");
+  report(bad.clip, "the CLIP grid's features");
+  report(bad.global, "the CLIP grid's global_embedding");
 }
 
 /// 1 when changed node nodes[j] is a segment whose survivor existed before the frame, else 0.

@@ -7,8 +7,10 @@
 
 #include <disc/map/mapper_config.hpp>
 
+#include <cstdint>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <variant>
 
 namespace disc_examples {

@@ -197,7 +197,8 @@ quality_report evaluate(const P& policy, const disc::sim::scene& s, mapped_scene
   q.measured = score_instances(pred, coder, measured, coverage, sel);
   if (explain)
     explain_matching(s, pred, overlaps(pred, coder, measured), observed_counts(coder, measured),
-                     coverage, label_any, sel, q.measured.objects);
+                     {overlaps(pred, coder, codes), observed_counts(coder, codes)}, coverage,
+                     label_any, sel, q.measured.objects);
   const auto cm = semantic_confusion(policy, s, coder, codes, pred, label_obj);
   q.semseg = disc::eval::semseg_scores_of(cm, {disc::eval::protocol::conceptgraphs, structural});
   return q;

@@ -60,55 +60,30 @@ inline miss_cause classify_miss(const overlap& best, std::size_t best_size, std:
   return miss_cause::split;
 }
 
-/// Counts of each miss_cause, printed as one table, with how many of each have an instance that
-/// holds at least 80 % of the object's clean-depth voxels (missed against the measured truth,
-/// whose noise voxels it lacks).
+/// Counts of each miss_cause, printed as one table.
 struct miss_tally {
   std::size_t count[std::size(miss_cause_names)] = {};
-  std::size_t clean_held[std::size(miss_cause_names)] = {};
-  void add(miss_cause c, double clean_share) {
-    ++count[static_cast<std::size_t>(c)];
-    clean_held[static_cast<std::size_t>(c)] += clean_share >= 0.8;
-  }
+  void add(miss_cause c) { ++count[static_cast<std::size_t>(c)]; }
   void print() const {
-    std::printf(
-        "explain: missed covered objects by cause (and of them, those whose best instance holds "
-        ">= 80 %% of the clean-depth voxels)\n");
+    std::printf("explain: missed covered objects by cause\n");
     for (std::size_t i = 0; i < std::size(miss_cause_names); ++i)
-      std::printf("  %-48s %zu (%zu)\n", miss_cause_names[i], count[i], clean_held[i]);
+      std::printf("  %-48s %zu\n", miss_cause_names[i], count[i]);
   }
 };
 
 /// Prints the unmatched covered objects and the unmatched object instances of one matching
 /// (`m`, made with the object selections of `sel` from `pairs`).
-/// The clean-depth truth beside the measured one: its (instance, object) overlaps and voxels per
-/// object, so that a partial miss shows how much of the object's true surface its instance holds.
-struct clean_truth {
-  const std::vector<overlap>& pairs;
-  const std::vector<std::uint64_t>& voxels;
-};
-
-/// The voxels instance `p` shares with object g's clean truth (`by_gt[g]` its overlaps).
-inline std::uint64_t clean_shared(const std::vector<overlap>& of_gt, std::uint32_t p) {
-  for (const overlap& o : of_gt)
-    if (o.pred == p) return o.shared;
-  return 0;
-}
-
 inline void explain_matching(const disc::sim::scene& s, const predicted_instances& pred,
                              const std::vector<overlap>& pairs,
-                             const std::vector<std::uint64_t>& gt_voxels, const clean_truth& clean,
+                             const std::vector<std::uint64_t>& gt_voxels,
                              const std::vector<double>& coverage,
                              const std::vector<std::int32_t>& label_any, const selections& sel,
                              const match_scores& m) {
-  std::vector<std::vector<overlap>> by_gt(gt_voxels.size()), by_pred(pred.ids.size()),
-      clean_by_gt(gt_voxels.size());
+  std::vector<std::vector<overlap>> by_gt(gt_voxels.size()), by_pred(pred.ids.size());
   for (const overlap& o : pairs) {
     by_gt[o.gt].push_back(o);
     by_pred[o.pred].push_back(o);
   }
-  for (const overlap& o : clean.pairs)
-    clean_by_gt[o.gt].push_back(o);
   std::vector<std::uint8_t> pred_matched(pred.ids.size(), 0);
   for (std::int32_t p : m.gt_match)
     if (p >= 0) pred_matched[static_cast<std::size_t>(p)] = 1;
@@ -123,21 +98,14 @@ inline void explain_matching(const disc::sim::scene& s, const predicted_instance
   for (std::size_t g = 0; g < gt_voxels.size(); ++g) {
     if (!sel.gt_obj[g] || coverage[g] < 0.5 || m.gt_match[g] >= 0) continue;
     const auto best = detail::largest(by_gt[g], 1);
-    // The best instance's share of the object's clean-depth voxels.
-    const double clean_share =
-        best.empty() || clean.voxels[g] == 0
-            ? 0.0
-            : double(clean_shared(clean_by_gt[g], best[0].pred)) / double(clean.voxels[g]);
     if (best.empty())
-      tally.add(miss_cause::nothing, clean_share);
+      tally.add(miss_cause::nothing);
     else
       tally.add(classify_miss(best[0], pred.voxels[best[0].pred].size(), gt_voxels[g],
-                              sel.pred_obj[best[0].pred] != 0),
-                clean_share);
-    std::printf("  gt %zu %s %llu (clean %llu, %.0f %% in the best) %.2f |", g,
+                              sel.pred_obj[best[0].pred] != 0));
+    std::printf("  gt %zu %s %llu %.2f |", g,
                 detail::class_text(std::int32_t(s.class_of(std::uint32_t(g)))).c_str(),
-                static_cast<unsigned long long>(gt_voxels[g]),
-                static_cast<unsigned long long>(clean.voxels[g]), 100.0 * clean_share, coverage[g]);
+                static_cast<unsigned long long>(gt_voxels[g]), coverage[g]);
     for (const overlap& o : detail::largest(by_gt[g], 3))
       std::printf(" [%u %zu %llu %.2f %s%s]", pred.ids[o.pred], pred.voxels[o.pred].size(),
                   static_cast<unsigned long long>(o.shared), iou(o),

@@ -22,6 +22,7 @@
 #include "demo/options.hpp"
 #include "demo/quality.hpp"
 #include "demo/snapshot.hpp"
+#include "demo/transfer.hpp"
 #include "demo/truth.hpp"
 
 #include <chrono>
@@ -43,12 +44,23 @@ using clock_type = std::chrono::steady_clock;
 /// and the ground truth see the same pixels.
 constexpr float min_depth = 0.3f, max_depth = 10.0f;
 
+/// How far a clean-depth voxel looks for its nearest map voxel when the map is resampled onto
+/// the true surfaces: two voxels, the reach of the sensor's noise at 3 m. Farther ones stay
+/// unclaimed (on the small scene 0.03, 0.05 and 0.1 m and no limit gave P and R within 0.014).
+constexpr double surface_radius = 0.05;
+
+/// The instance-merge gates of the demo. Two established instances merging is final, so it asks
+/// more of DINO than one segment joining an instance: whenever the segmenter merges a small
+/// object's mask into its support's, the merged segment's descriptor passes a 0.5 gate with both
+/// (docs/demo.md, session 18: on the CUDA default recall 0.82 -> 0.93, precision 0.953 -> 0.944).
+constexpr float demo_merge_dino = 0.85f;
+
 /// The mapper settings of the demo: the library's defaults (2.5 cm voxels, ConceptGraphs' and
-/// BBQ's thresholds) except the back-projection stride, 2 on the host by default so that the
-/// default run fits a small CPU (docs/demo.md: the defaults were tried against 5 cm voxels and a
-/// 3-4 m depth limit, which did not help once the truth is the measured one).
+/// BBQ's thresholds) except the merge gates and the back-projection stride, 2 on the host by
+/// default so that the default run fits a small CPU. `--set` overrides any of them.
 inline disc::mapper_config demo_config(const options& o) {
   disc::mapper_config c;
+  c.merge_dino = c.final_dino = demo_merge_dino;
   c.frontend.stride = o.stride;
   if (o.min_voxel_hits > 0) c.min_voxel_hits = static_cast<std::uint16_t>(o.min_voxel_hits);
   for (const auto& s : o.settings)
@@ -70,7 +82,7 @@ template <class P>
 struct mapped_scene {
   disc::mapper<P> mapper;
   truth_accumulator truth;     ///< from the clean depth: the surfaces' true voxels
-  truth_accumulator measured;  ///< from the depth the mapper got (with noise), true labels
+  truth_accumulator measured;  ///< the depth the mapper got where it measures a surface
   std::vector<frame_row> rows;
   device_memory_peak device;
   std::vector<float> text;  ///< class text embeddings, class_count x CLIP channels
@@ -129,7 +141,10 @@ mapped_scene<P> map_scene(const P& policy, const options& o, const disc::sim::sc
     row.integrate_ms = ms_since(t);
     t = clock_type::now();
     out.truth.add_frame(policy, cam, pose, clean.view(), instance.view());
-    out.measured.add_frame(policy, cam, pose, in.depth.f32, instance.view());
+    out.measured.add_frame(
+        policy, cam, pose, in.depth.f32, instance.view(),
+        {o.noise ? disc::view<const float>(clean.view()) : disc::view<const float>{}, noise,
+         cam.fx});
     row.truth_ms = ms_since(t);
     out.device.sample();
     out.rows.push_back(row);
@@ -162,7 +177,8 @@ struct instance_scores {
 };
 
 struct quality_report {
-  instance_scores measured, strict;  ///< against the measured and the clean-depth truth
+  instance_scores surface;   ///< the map resampled onto the clean-depth truth: the headline
+  instance_scores measured;  ///< against the measured truth
   disc::eval::semseg_scores semseg;
   std::size_t gt_pairs = 0, measured_pairs = 0;
 };
@@ -191,14 +207,14 @@ quality_report evaluate(const P& policy, const disc::sim::scene& s, mapped_scene
   const selections sel = select(s, coder.radix, label_any);
   quality_report q;
   q.gt_pairs = codes.size();
-  q.strict = score_instances(pred, coder, codes, coverage, sel);
+  const auto moved = transfer_to_truth(policy, pred, coder, codes, surface_radius);
+  q.surface = score_instances(moved, coder, codes, coverage, sel);
   const auto& measured = ms.measured.codes();
   q.measured_pairs = measured.size();
   q.measured = score_instances(pred, coder, measured, coverage, sel);
   if (explain)
-    explain_matching(s, pred, overlaps(pred, coder, measured), observed_counts(coder, measured),
-                     {overlaps(pred, coder, codes), observed_counts(coder, codes)}, coverage,
-                     label_any, sel, q.measured.objects);
+    explain_matching(s, moved, overlaps(moved, coder, codes), observed_counts(coder, codes),
+                     coverage, label_any, sel, q.surface.objects);
   const auto cm = semantic_confusion(policy, s, coder, codes, pred, label_obj);
   q.semseg = disc::eval::semseg_scores_of(cm, {disc::eval::protocol::conceptgraphs, structural});
   return q;
@@ -298,13 +314,16 @@ int run(const P& policy, const options& o, const std::string& backend) {
       "the measured depth; evaluation %.0f ms\n",
       q.gt_pairs, q.measured_pairs, ms_since(t));
   std::printf(
-      "instances against the measured truth (voxels of the depth the mapper got, true "
-      "labels):\n");
+      "instances on the true surfaces (every clean-depth voxel takes the instances of the "
+      "nearest map voxel within %.2f m):\n",
+      surface_radius);
+  print_matches("objects", q.surface.objects);
+  print_matches("all instances (objects, walls, floors, ceilings, stairs)", q.surface.all);
+  std::printf(
+      "instances against the measured truth (the depth the mapper got where it measures a "
+      "surface, true labels):\n");
   print_matches("objects", q.measured.objects);
-  print_matches("all instances (objects, walls, floors, ceilings, stairs)", q.measured.all);
-  std::printf("instances against the strict truth (voxels of the clean depth):\n");
-  print_matches("objects", q.strict.objects);
-  print_matches("all instances", q.strict.all);
+  print_matches("all instances", q.measured.all);
   std::printf(
       "semantics (ConceptGraphs protocol, %zu classes, structure excluded): mAcc %.4f  "
       "mIoU %.4f  fmIoU %.4f\n",
@@ -325,11 +344,11 @@ int run(const P& policy, const options& o, const std::string& backend) {
   const double ms_per_frame = mean_of(ms.rows, [](const frame_row& r) { return r.integrate_ms; });
   std::printf(
       "summary: frames=%zu instances=%zu gt_instances=%zu precision=%.4f recall=%.4f "
-      "recall_all=%.4f precision_strict=%.4f recall_strict=%.4f mAcc=%.4f fmIoU=%.4f "
+      "recall_all=%.4f precision_measured=%.4f recall_measured=%.4f mAcc=%.4f fmIoU=%.4f "
       "mIoU=%.4f ms_per_frame=%.2f backend=%s\n",
-      poses.size(), fin.instances, q.measured.objects.gt, q.measured.objects.precision(),
-      q.measured.objects.recall(), q.measured.objects.recall_all(), q.strict.objects.precision(),
-      q.strict.objects.recall(), q.semseg.macc, q.semseg.fmiou, q.semseg.miou, ms_per_frame,
+      poses.size(), fin.instances, q.surface.objects.gt, q.surface.objects.precision(),
+      q.surface.objects.recall(), q.surface.objects.recall_all(), q.measured.objects.precision(),
+      q.measured.objects.recall(), q.semseg.macc, q.semseg.fmiou, q.semseg.miou, ms_per_frame,
       backend.c_str());
   return 0;
 }

@@ -1,5 +1,5 @@
 // disc_demo's ground truth: the voxels each scene instance was observed in, accumulated from the
-// clean rendered depth and instance images of every integrated frame.
+// depth and instance images of every integrated frame.
 //
 // A (voxel, instance) observation is one 64-bit code, voxel-major: code = voxel * R + instance,
 // with voxel a dense index into the scene's bounding grid and R = instances + 1. Sorting codes
@@ -9,6 +9,7 @@
 
 #include <disc/core.hpp>
 #include <disc/geometry/camera.hpp>
+#include <disc/sim/noise.hpp>
 #include <disc/sim/scene_types.hpp>
 #include <disc/sim/voxel_codes.hpp>
 #include <disc/voxel/voxel_key.hpp>
@@ -26,21 +27,37 @@ namespace disc_demo {
 /// the coverage analysis).
 using disc::sim::voxel_coder;
 
+/// Which measured pixels measure a surface: those within the noise model's
+/// surface_deviation_bound of the clean depth (all of them when `clean` is empty). Flying pixels,
+/// which the sensor places between two surfaces, measure neither.
+struct surface_filter {
+  disc::view<const float> clean;
+  disc::sim::noise_config noise;
+  float fx = 1;
+
+  [[nodiscard]] DISC_HD bool keeps(std::size_t i, float z) const {
+    if (clean.empty()) return true;
+    const float d = z - clean[i];
+    return (d < 0 ? -d : d) <= noise.surface_deviation_bound(clean[i], fx);
+  }
+};
+
 /// Writes the code of every pixel's (voxel, instance), or invalid where the pixel has no depth
-/// in [min_depth, max_depth], no instance, or a column or row that is not a multiple of
-/// `stride` (the mapper's back-projection stride). A named function: nvcc's extended lambdas
-/// need one.
+/// in [min_depth, max_depth], no instance, a depth the filter rejects, or a column or row that is
+/// not a multiple of `stride` (the mapper's back-projection stride). A named function: nvcc's
+/// extended lambdas need one.
 template <class P>
 void pixel_codes(const P& policy, const voxel_coder& coder, const disc::pinhole_camera& cam,
                  const disc::rigid_transform& pose, disc::view<const float> depth,
-                 disc::view<const std::uint32_t> instance, float min_depth, float max_depth,
-                 std::size_t stride, disc::view<std::uint64_t> out) {
+                 disc::view<const std::uint32_t> instance, const surface_filter& filter,
+                 float min_depth, float max_depth, std::size_t stride,
+                 disc::view<std::uint64_t> out) {
   const auto w = static_cast<std::size_t>(cam.width);
   disc::for_each_index(policy, out.size(), [=] DISC_HD(std::size_t i) {
     const float z = depth[i];
     std::uint64_t c = voxel_coder::invalid;
     const bool sampled = (i % w) % stride == 0 && (i / w) % stride == 0;
-    if (sampled && instance[i] != 0 && z >= min_depth && z <= max_depth) {
+    if (sampled && instance[i] != 0 && z >= min_depth && z <= max_depth && filter.keeps(i, z)) {
       const disc::vec3f p =
           pose.apply(cam.unproject(static_cast<float>(i % w), static_cast<float>(i / w), z));
       disc::voxel_key k;
@@ -66,11 +83,12 @@ class truth_accumulator {
 
   template <class P>
   void add_frame(const P& policy, const disc::pinhole_camera& cam, const Eigen::Matrix4f& pose,
-                 disc::view<const float> clean_depth, disc::view<const std::uint32_t> instance) {
+                 disc::view<const float> depth, disc::view<const std::uint32_t> instance,
+                 const surface_filter& filter = {}) {
     using M = disc::memory_space_t<P>;
     disc::buffer<std::uint64_t, M> codes(policy, cam.pixel_count());
-    pixel_codes(policy, coder_, cam, disc::to_rigid_transform(pose, "disc_demo"), clean_depth,
-                instance, min_depth_, max_depth_, stride_, codes.view());
+    pixel_codes(policy, coder_, cam, disc::to_rigid_transform(pose, "disc_demo"), depth, instance,
+                filter, min_depth_, max_depth_, stride_, codes.view());
     disc::sort(policy, codes);
     const std::size_t n = disc::unique(policy, codes);
     const auto host = disc::to_host(policy, codes.view().first(n));

@@ -146,6 +146,49 @@ TEMPLATE_TEST_CASE("sim noise: holes and flying pixels at depth edges, dropouts,
   }
 }
 
+TEMPLATE_TEST_CASE("sim noise: surface_deviation_bound holds every measurement of a surface",
+                   "[sim][noise]", DISC_TEST_POLICIES) {
+  using namespace sim_noise_test;
+  const auto policy = disc_test::make_policy<TestType>();
+  const float fx = camera().fx;
+  SECTION("axial noise and quantisation stay inside it, and reach near it") {
+    disc::sim::noise_config c;  // the defaults, with no edge artifacts
+    c.edge_hole_probability = c.flying_pixel_probability = 0;
+    c.seed = 11;
+    std::vector<float> clean(W * H);
+    for (std::size_t i = 0; i < clean.size(); ++i)  // rows of one depth: no edges
+      clean[i] = 0.8f + 7.0f * static_cast<float>(i / W) / float(H);
+    const auto out = noisy(policy, clean, c, 4);
+    double worst = 0;  // the largest deviation as a share of the bound
+    std::size_t measured = 0;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (out[i] == 0) continue;  // a dropout
+      ++measured;
+      const double share =
+          std::abs(double(out[i]) - clean[i]) / c.surface_deviation_bound(clean[i], fx);
+      INFO("pixel " << i << " clean " << clean[i] << " measured " << out[i]);
+      REQUIRE(share <= 1.0);
+      worst = std::max(worst, share);
+    }
+    CHECK(measured > out.size() * 99 / 100);
+    CHECK(worst > 0.5);  // not a vacuous bound
+  }
+  SECTION("flying pixels land outside it") {
+    auto c = quiet();
+    c.flying_pixel_probability = 1.0f;
+    const auto clean = step_image(1.0f, 3.0f);
+    const auto out = noisy(policy, clean, c, 2);
+    std::size_t outside = 0;
+    for (int v = 0; v < H; ++v) {
+      const auto i = static_cast<std::size_t>(v * W + W / 2 - 1);
+      outside += std::abs(out[i] - clean[i]) > c.surface_deviation_bound(clean[i], fx);
+      const auto j = i + 1;  // the far side does not fly
+      REQUIRE(std::abs(out[j] - clean[j]) <= c.surface_deviation_bound(clean[j], fx));
+    }
+    CHECK(outside > H * 9 / 10);
+  }
+}
+
 TEMPLATE_TEST_CASE("sim noise: a function of (seed, frame), identical on both backends",
                    "[sim][noise]", DISC_TEST_POLICIES) {
   using namespace sim_noise_test;

@@ -100,14 +100,19 @@ std::size_t count_non_finite(const P& policy, view<const T> v) {
   return transform_reduce(policy, v.size(), is_non_finite_at<T>{v}, std::size_t{0});
 }
 
-template <execution_policy P, feature_scalar T>
-void require_finite(const P& policy, view<const T> v, std::string_view where,
-                    std::string_view name) {
-  const std::size_t bad = count_non_finite(policy, v);
+/// Throws the error for `bad` non-finite values found in the array `name` (none: returns).
+inline void require_none_non_finite(std::size_t bad, std::string_view where,
+                                    std::string_view name) {
   if (bad != 0) {
     throw error(where, std::string(name) + " holds " + std::to_string(bad)
                            + " non-finite values (NaN or infinity)");
   }
+}
+
+template <execution_policy P, feature_scalar T>
+void require_finite(const P& policy, view<const T> v, std::string_view where,
+                    std::string_view name) {
+  require_none_non_finite(count_non_finite(policy, v), where, name);
 }
 
 }  // namespace detail

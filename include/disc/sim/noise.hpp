@@ -36,6 +36,18 @@ struct noise_config {
   float dropout_probability = 0.002f;     ///< any pixel that loses its depth
   float min_depth = 0.3f;                 ///< shorter measurements become 0
   float max_depth = 10.0f;                ///< longer measurements become 0
+
+  /// The largest |measured - true| depth the axial noise and the disparity quantisation can give
+  /// a pixel of true depth z (metres) under focal length fx: a measurement of the surface. Edge
+  /// holes and dropouts give 0 and flying pixels land anywhere between two surfaces, so a
+  /// deviation above this bound marks a measurement of no surface (an artifact).
+  [[nodiscard]] DISC_HD float surface_deviation_bound(float z, float fx) const {
+    const float dz = z - sigma_offset;
+    const float axial = 3.47f * (sigma_base + sigma_quadratic * dz * dz);
+    const float zq = z + axial;  // quantisation grows with the depth it rounds
+    const float quant = baseline > 0.0f ? zq * zq * disparity_step / (fx * baseline) : 0.0f;
+    return axial + quant;
+  }
 };
 
 namespace detail {

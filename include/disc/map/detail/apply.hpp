@@ -57,23 +57,12 @@ void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& 
                                    obs, first, last});
 }
 
-/// What the changed nodes take out of the map: old voxels and instances merged into another.
-struct member_losses {
-  std::size_t old_voxels = 0, merged = 0;
-  DISC_HD friend member_losses operator+(member_losses a, member_losses b) {
-    return {a.old_voxels + b.old_voxels, a.merged + b.merged};
-  }
-};
-
-/// Changed node nodes[j]'s losses: an instance's voxels, and 1 when it merges into another
-/// survivor; nothing for a segment.
-struct member_loss_of {
+/// The voxels changed node nodes[j] takes out of the map: an instance's own; none for a segment.
+struct old_voxels_of {
   node_voxels nv;
   view<const std::uint32_t> nodes;
-  view<const std::uint32_t> survivor;
-  DISC_HD member_losses operator()(std::size_t j) const {
-    if (!nv.is_instance(nodes[j])) return {};
-    return {nv.size(nodes[j]), nv.active[nodes[j]] != survivor[j] ? 1u : 0u};
+  DISC_HD std::size_t operator()(std::size_t j) const {
+    return nv.is_instance(nodes[j]) ? nv.size(nodes[j]) : 0;
   }
 };
 
@@ -141,8 +130,9 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
                 last.view());
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
-  const auto [old_voxels, merged] = transform_reduce(
-      policy, plan.nodes.size(), member_loss_of{nv, cn, sv}, member_losses{}, plus{});
+  const std::size_t old_voxels =
+      transform_reduce(policy, plan.nodes.size(), old_voxels_of{nv, cn}, std::size_t{0});
+  const std::size_t merged = plan.merged_at.size();
   map.reserve_more(policy, plan.new_instances, u);  // may compact or move (a no-op when the
   // caller reserved first, as disc::mapper does): nv is stale after it
   // Past heap_used only: a failed transaction resets heap_used and these become garbage.

@@ -258,14 +258,9 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
   validate(policy, unchecked, f.clip, where, true);
   const frame_non_finite_at<T> at{f.dino.features, f.clip.features, f.clip.global_embedding};
   const auto bad = transform_reduce(policy, at.size(), at, frame_non_finite{}, plus{});
-  auto report = [&](std::size_t n, const char* name) {
-    if (n != 0)
-      throw error(where, std::string(name) + " holds " + std::to_string(n)
-                             + " non-finite values (NaN or infinity)");
-  };
-  report(bad.dino, "the DINO grid's features");
-  report(bad.clip, "the CLIP grid's features");
-  report(bad.global, "the CLIP grid's global_embedding");
+  require_none_non_finite(bad.dino, where, "the DINO grid's features");
+  require_none_non_finite(bad.clip, where, "the CLIP grid's features");
+  require_none_non_finite(bad.global, where, "the CLIP grid's global_embedding");
 }
 
 /// 1 when changed node nodes[j] is a segment whose survivor existed before the frame, else 0.

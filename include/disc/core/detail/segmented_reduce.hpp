@@ -65,7 +65,12 @@ struct span_bounds {
   view<const std::uint32_t> first, count;
   DISC_HD std::size_t begin(std::size_t s) const { return first[s]; }
   DISC_HD std::size_t end(std::size_t s) const { return std::size_t{first[s]} + count[s]; }
-  DISC_HD std::size_t operator()(std::size_t s) const { return end(s); }  // CUB's end offsets
+};
+
+/// The end offset of span s (CUB's end-offset iterator, through a transform iterator).
+struct span_end {
+  span_bounds spans;
+  DISC_HD std::size_t operator()(std::size_t s) const { return spans.end(s); }
 };
 
 /// The first element of row s of a row-major matrix with `cols` columns (CUB's segment offsets).
@@ -119,7 +124,7 @@ void reduce_spans(const P& policy, view<const std::uint32_t> first, view<const s
                    reduce_each_segment<span_bounds, F, T, Op>{spans, f, out, empty, op});
   } else {
     const auto ends =
-        thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), spans);
+        thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), span_end{spans});
     segmented_reduce(policy, f, out, empty, op, first.data(), ends);
   }
 }

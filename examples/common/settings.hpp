@@ -37,6 +37,7 @@ inline void apply_setting(disc::mapper_config& c, std::string_view assignment) {
       {"dbscan_eps", &c.frontend.dbscan_eps},
       {"dbscan_min_points", &c.frontend.dbscan_min_points},
       {"denoise", &c.frontend.denoise},
+      {"time_stages", &c.time_stages},
   };
   const std::size_t eq = assignment.find('=');
   const std::string_view name = assignment.substr(0, eq);

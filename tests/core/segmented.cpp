@@ -149,3 +149,18 @@ TEMPLATE_TEST_CASE("select_indices_known and range_offsets_known match their cou
     REQUIRE(total == sum);
   }
 }
+
+#ifndef NDEBUG
+TEMPLATE_TEST_CASE("select_indices_known rejects a wrong count in builds without NDEBUG", "[core]",
+                   DISC_TEST_POLICIES) {
+  using M = disc::memory_space_t<TestType>;
+  auto policy = make_policy<TestType>();
+  for (std::size_t slots : {0u, 3u, 5u}) {  // 4 of [0, 10) are multiples of 3
+    CAPTURE(slots);
+    disc::buffer<std::uint32_t, M> out(policy, slots);
+    REQUIRE_THROWS_WITH(disc::detail::select_indices_known(policy, 10, out, multiple_of{3}),
+                        Catch::Contains("internal error: the caller's count is "
+                                        + std::to_string(slots) + " but 4 indices"));
+  }
+}
+#endif

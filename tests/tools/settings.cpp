@@ -18,12 +18,14 @@ TEST_CASE("apply_setting sets each kind of member and nothing else", "[settings]
   apply_setting(c, "min_voxel_hits=65535");
   apply_setting(c, "dbscan_min_points=-3");  // disc::validate, not the parser, rejects it
   apply_setting(c, "denoise=0");
+  apply_setting(c, "time_stages=0");
   const disc::mapper_config d;
   CHECK(c.assoc_dino == 0.75f);
   CHECK(c.min_observations == 7u);
   CHECK(c.min_voxel_hits == 65535);
   CHECK(c.frontend.dbscan_min_points == -3);
   CHECK_FALSE(c.frontend.denoise);
+  CHECK_FALSE(c.time_stages);
   CHECK(c.assoc_overlap == d.assoc_overlap);
   CHECK(c.merge_dino == d.merge_dino);
   CHECK(c.frontend.dbscan_eps == d.frontend.dbscan_eps);

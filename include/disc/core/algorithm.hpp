@@ -19,6 +19,7 @@
 #include <thrust/iterator/transform_iterator.h>
 
 #include <cstddef>
+#include <string>
 #include <string_view>
 
 namespace disc {
@@ -209,11 +210,24 @@ std::size_t select_indices(const P& policy, std::size_t n, Out&& out_arg, Pred p
 
 namespace detail {
 /// select_indices when the caller knows how many i in [0, n) satisfy pred: `out` holds exactly
-/// that many (the precondition, not checked). Nothing is read back, so the call does not block.
+/// that many (the precondition; checked, with a wait, only in builds without NDEBUG). Nothing is
+/// read back, so the call does not block.
 template <execution_policy P, viewable Out, class Pred>
 void select_indices_known(const P& policy, std::size_t n, Out&& out_arg, Pred pred) {
   using I = std::remove_const_t<element_t<Out>>;
   auto out = as_view(out_arg);
+#ifndef NDEBUG
+  // A wrong census would leave slots of out unwritten or write past its end.
+  const std::size_t found =
+      n == 0 ? 0
+             : reduce_range(policy, "disc::select_indices",
+                            thrust::make_transform_iterator(thrust::counting_iterator<I>(0),
+                                                            count_of<Pred>{pred}),
+                            n, std::size_t{0}, plus{});
+  require(found == out.size(), "disc::select_indices",
+          "internal error: the caller's count is " + std::to_string(out.size()) + " but "
+              + std::to_string(found) + " indices satisfy the predicate");
+#endif
   if (n == 0 || out.empty()) return;
   select_range_known(policy, "disc::select_indices", thrust::counting_iterator<I>(0), n,
                      out.begin(), pred);

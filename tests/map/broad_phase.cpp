@@ -14,17 +14,25 @@ namespace map_broad_phase_test {
 using record = disc::instance_record;
 using box = disc::aabb<float>;
 
-/// The ids of alive records whose box grown by margin meets a query: the definition.
-std::vector<std::uint32_t> brute_force(const std::vector<record>& rec,
-                                       const std::vector<box>& queries, float margin) {
-  std::vector<std::uint32_t> out;
+/// The (id, query) pairs, as id << 32 | query, of alive records whose box grown by margin meets
+/// a query: the definition.
+std::vector<std::uint64_t> brute_force_pairs(const std::vector<record>& rec,
+                                             const std::vector<box>& queries, float margin) {
+  std::vector<std::uint64_t> out;
   for (std::uint32_t i = 0; i < rec.size(); ++i) {
     if (!rec[i].alive) continue;
     const box b = disc::inflate(rec[i].box, margin);
-    if (std::any_of(queries.begin(), queries.end(),
-                    [&](const box& q) { return disc::intersects(b, q); }))
-      out.push_back(i);
+    for (std::uint32_t q = 0; q < queries.size(); ++q)
+      if (disc::intersects(b, queries[q])) out.push_back(std::uint64_t{i} << 32 | q);
   }
+  return out;
+}
+
+/// The ids of those pairs, ascending and distinct.
+std::vector<std::uint32_t> ids_of(const std::vector<std::uint64_t>& pairs) {
+  std::vector<std::uint32_t> out;
+  for (std::uint64_t p : pairs)
+    if (out.empty() || out.back() != p >> 32) out.push_back(static_cast<std::uint32_t>(p >> 32));
   return out;
 }
 
@@ -44,9 +52,10 @@ void check_queries(const P& policy, const disc::detail::box_index<disc::memory_s
     for (auto& q : queries)
       q = random_box(rng, 3.0f);
     const auto q_dev = disc::to_buffer(policy, queries);
-    const auto got =
-        disc::to_host(policy, index.candidates(policy, rec_dev.view(), q_dev.view(), margin));
-    REQUIRE(got == brute_force(rec, queries, margin));
+    const auto got = index.candidates(policy, rec_dev.view(), q_dev.view(), margin);
+    const auto want = brute_force_pairs(rec, queries, margin);
+    REQUIRE(disc::to_host(policy, got.pairs) == want);
+    REQUIRE(disc::to_host(policy, got.instances) == ids_of(want));
   }
 }
 
@@ -124,8 +133,10 @@ TEMPLATE_TEST_CASE("broad phase edge cases", "[map][broad]", DISC_TEST_POLICIES)
   // Touching counts; a margin closes a gap exactly up to its size.
   const std::vector<box> touching{{{1, 0, 0}, {2, 1, 1}}}, gap{{{1.5f, 0, 0}, {2, 1, 1}}};
   const auto t = disc::to_buffer(policy, touching), g = disc::to_buffer(policy, gap);
-  REQUIRE(disc::to_host(policy, index.candidates(policy, rec_dev.view(), t.view(), 0.0f)) == one);
-  REQUIRE(index.candidates(policy, rec_dev.view(), g.view(), 0.25f).size() == 0);
-  REQUIRE(disc::to_host(policy, index.candidates(policy, rec_dev.view(), g.view(), 0.5f)) == one);
-  REQUIRE(index.candidates(policy, rec_dev.view(), {}, 1.0f).size() == 0);  // no queries
+  REQUIRE(disc::to_host(policy, index.candidates(policy, rec_dev.view(), t.view(), 0.0f).instances)
+          == one);
+  REQUIRE(index.candidates(policy, rec_dev.view(), g.view(), 0.25f).instances.size() == 0);
+  REQUIRE(disc::to_host(policy, index.candidates(policy, rec_dev.view(), g.view(), 0.5f).instances)
+          == one);
+  REQUIRE(index.candidates(policy, rec_dev.view(), {}, 1.0f).pairs.size() == 0);  // no queries
 }

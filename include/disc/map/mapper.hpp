@@ -62,9 +62,10 @@ class mapper {
     st.segments_used = seg.count;
     const auto feats = detail::frame_features(policy_, frame, fe, seg, config_.quality);
     st.time.features_ms = clock.lap();
-    const auto pairs =
-        index_.candidate_pairs(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);
-    const auto active = index_.instances_of(policy_, pairs.view());
+    const auto cand =
+        index_.candidates(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);
+    const auto& pairs = cand.pairs;
+    const auto& active = cand.instances;
     st.active = active.size();
     st.time.broad_phase_ms = clock.lap();
     const detail::node_voxels nv{active.view(),        map_.records(),   map_.heap(),

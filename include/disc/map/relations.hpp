@@ -199,7 +199,7 @@ instance_adjacency<M> edges_of(const P& policy, const instance_map<M>& map,
   buffer<aabb<float>, M> reach(policy, alive.size());
   auto av = alive.view();
   for_each_index(policy, alive.size(), contact_reach{rec, av, s, reach.view()});
-  const auto pairs = index.candidate_pairs(policy, rec, reach.view(), 0.0f);
+  const auto pairs = index.candidates(policy, rec, reach.view(), 0.0f).pairs;
   const region_pairs rp{pairs.view(), reach.view(), rec, map.heap(), s};
   const std::size_t own =
       transform_reduce(policy, alive.size(), dilated_entry_count{rec, av}, std::size_t{0}, plus{});

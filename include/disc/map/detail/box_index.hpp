@@ -137,21 +137,51 @@ struct emit_candidates {
   }
 };
 
-/// Whether ascending (instance, query) pair i is the first of its instance.
-struct is_first_of_instance {
-  view<const std::uint64_t> pairs;
-  DISC_HD bool operator()(std::uint32_t i) const {
-    return i == 0 || pairs[i] >> 32 != pairs[i - 1] >> 32;
+/// How many distinct pairs and distinct instances precede a position of the sorted hits.
+struct first_counts {
+  std::uint32_t pairs = 0, instances = 0;
+};
+struct add_first_counts {
+  DISC_HD first_counts operator()(first_counts a, first_counts b) const {
+    return {a.pairs + b.pairs, a.instances + b.instances};
   }
 };
 
-/// ids[i], a position in `pairs`, becomes the instance of that pair.
-struct instance_of_pair {
-  view<const std::uint64_t> pairs;
-  view<std::uint32_t> ids;
+/// at[i] = whether sorted hit i is the first of its pair and of its instance; at[n] = none.
+struct mark_firsts {
+  view<const std::uint64_t> hits;
+  view<first_counts> at;
   DISC_HD void operator()(std::size_t i) const {
-    ids[i] = static_cast<std::uint32_t>(pairs[ids[i]] >> 32);
+    if (i == hits.size()) {
+      at[i] = {};
+      return;
+    }
+    const bool pair = i == 0 || hits[i] != hits[i - 1];
+    const bool instance = i == 0 || hits[i] >> 32 != hits[i - 1] >> 32;
+    at[i] = {pair ? 1u : 0u, instance ? 1u : 0u};
   }
+};
+
+/// Writes sorted hit i, where it is the first of its pair or instance, to the slot the scanned
+/// counts give it.
+struct scatter_firsts {
+  view<const std::uint64_t> hits;
+  view<const first_counts> at;
+  view<std::uint64_t> pairs;
+  view<std::uint32_t> instances;
+  DISC_HD void operator()(std::size_t i) const {
+    const first_counts a = at[i], b = at[i + 1];
+    if (b.pairs != a.pairs) pairs[a.pairs] = hits[i];
+    if (b.instances != a.instances)
+      instances[a.instances] = static_cast<std::uint32_t>(hits[i] >> 32);
+  }
+};
+
+/// The broad phase's answer for a set of query boxes.
+template <memory_space M>
+struct candidate_set {
+  buffer<std::uint64_t, M> pairs;      ///< (instance, query) as id << 32 | query, ascending, unique
+  buffer<std::uint32_t, M> instances;  ///< the distinct instances of pairs, ascending
 };
 
 template <memory_space M>
@@ -163,42 +193,23 @@ class box_index {
   template <policy_for<M> P>
   explicit box_index(const P& policy) : pending_(policy, 0) {}
 
-  /// (instance, query) pairs, as id << 32 | query, ascending and unique, of every alive instance
-  /// whose current box, grown by margin, meets a query box.
+  /// The (instance, query) pairs of every alive instance whose current box, grown by margin,
+  /// meets a query box, and those instances. Two waits for the device: the hits' count and the
+  /// distinct counts (deduplication and the instances share one scan).
   template <policy_for<M> P>
-  buffer<std::uint64_t, M> candidate_pairs(const P& policy, view<const instance_record> rec,
-                                           view<const aabb<float>> queries, float margin) const {
-    box_levels_ref r = ref(rec, queries, margin);
-    // Parts pay off where threads are many and a warp waits for its longest search.
-    r.part_bits = is_cuda_policy_v<P> ? 5 : 0;
-    const std::size_t items = r.items();
-    buffer<std::uint32_t, M> offsets(policy, items + 1);
-    auto ov = offsets.view();
-    for_each_index(policy, items + 1, count_candidates{r, ov});
-    exclusive_scan(policy, offsets, offsets, std::uint32_t{0});
-    const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
-    buffer<std::uint64_t, M> hits(policy, total);
-    for_each_index(policy, items, emit_candidates{r, ov, hits.view()});
-    sort_bits(policy, hits.view(), 32 + key_bits_for(rec.size()));  // ids below rec.size()
-    hits.resize(policy, unique(policy, hits));
-    return hits;
-  }
-
-  /// The instances of candidate_pairs: sorted, unique.
-  template <policy_for<M> P>
-  buffer<std::uint32_t, M> candidates(const P& policy, view<const instance_record> rec,
-                                      view<const aabb<float>> queries, float margin) const {
-    return instances_of(policy, candidate_pairs(policy, rec, queries, margin).view());
-  }
-
-  /// The distinct instances of ascending (instance, query) pairs.
-  template <policy_for<M> P>
-  static buffer<std::uint32_t, M> instances_of(const P& policy, view<const std::uint64_t> pairs) {
-    buffer<std::uint32_t, M> ids(policy, pairs.size());
-    const std::size_t n = select_indices(policy, pairs.size(), ids, is_first_of_instance{pairs});
-    ids.resize(policy, n);
-    for_each_index(policy, n, instance_of_pair{pairs, ids.view()});
-    return ids;
+  candidate_set<M> candidates(const P& policy, view<const instance_record> rec,
+                              view<const aabb<float>> queries, float margin) const {
+    const buffer<std::uint64_t, M> hits = sorted_hits(policy, rec, queries, margin);
+    const std::size_t n = hits.size();
+    buffer<first_counts, M> at(policy, n + 1);
+    for_each_index(policy, n + 1, mark_firsts{hits.view(), at.view()});
+    exclusive_scan(policy, at, at, first_counts{}, add_first_counts{});
+    const first_counts total = to_host(policy, at.view().subview(n, 1))[0];
+    candidate_set<M> out{buffer<std::uint64_t, M>(policy, total.pairs),
+                         buffer<std::uint32_t, M>(policy, total.instances)};
+    for_each_index(policy, n,
+                   scatter_firsts{hits.view(), at.view(), out.pairs.view(), out.instances.view()});
+    return out;
   }
 
   /// Records that `ids` changed (or were created): they join the pending list, which is merged
@@ -254,6 +265,25 @@ class box_index {
   }
 
  private:
+  /// Every (instance, query) hit of the levels, sorted; an instance in two levels hits twice.
+  template <policy_for<M> P>
+  buffer<std::uint64_t, M> sorted_hits(const P& policy, view<const instance_record> rec,
+                                       view<const aabb<float>> queries, float margin) const {
+    box_levels_ref r = ref(rec, queries, margin);
+    // Parts pay off where threads are many and a warp waits for its longest search.
+    r.part_bits = is_cuda_policy_v<P> ? 5 : 0;
+    const std::size_t items = r.items();
+    buffer<std::uint32_t, M> offsets(policy, items + 1);
+    auto ov = offsets.view();
+    for_each_index(policy, items + 1, count_candidates{r, ov});
+    exclusive_scan(policy, offsets, offsets, std::uint32_t{0});
+    const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
+    buffer<std::uint64_t, M> hits(policy, total);
+    for_each_index(policy, items, emit_candidates{r, ov, hits.view()});
+    sort_bits(policy, hits.view(), 32 + key_bits_for(rec.size()));  // ids below rec.size()
+    return hits;
+  }
+
   struct level {
     lbvh<float, M> tree;
     buffer<std::uint32_t, M> ids;  ///< leaf i of the tree is instance ids[i]

@@ -166,6 +166,8 @@ int run(const P& policy, const options& o) {
   const auto& fc = src.models().config().features;
   disc::mapper_config cfg;
   cfg.frontend.stride = o.stride;
+  for (const auto& setting : o.settings)
+    disc_examples::apply_setting(cfg, setting);
   disc::mapper<P> mapper(policy, cfg, fc.dino_channels, fc.clip_channels);
   std::printf(
       "scene: %u floors x %u rooms, %zu objects, %zu instances, %zu primitives (seed %llu); "

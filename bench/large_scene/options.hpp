@@ -2,10 +2,12 @@
 #pragma once
 
 #include "common/cli.hpp"
+#include "common/settings.hpp"
 
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace disc_large_scene {
 
@@ -13,7 +15,7 @@ constexpr const char* usage =
     "usage: disc_large_scene [--backend host|cuda] [--frames N] [--floors F] [--rooms R]\n"
     "                        [--objects K] [--seed S] [--stride S] [--noise on|off]\n"
     "                        [--pose-step K] [--sample-every N] [--width W --height H]\n"
-    "                        [--coverage-stride S] [--csv FILE]\n"
+    "                        [--coverage-stride S] [--csv FILE] [--set NAME=VALUE]...\n"
     "Maps N frames of a synthetic building's exploration trajectory with disc::mapper and\n"
     "records, per frame, the integrate time (simulation excluded), the instance and voxel counts\n"
     "and (every --sample-every frames) host RSS and device memory in use, to --csv FILE.\n"
@@ -21,7 +23,8 @@ constexpr const char* usage =
     "stride 1, noise on, pose step 1 (consecutive poses; the path runs back and forth when N is\n"
     "larger than it), memory every frame, 640 x 480, no coverage analysis (--coverage-stride S:\n"
     "ray-cast coverage of every mapped pose at every S-th pixel after the run; the summary\n"
-    "prints coverage=-1 without it).\n";
+    "prints coverage=-1 without it). --set overrides one disc::mapper_config setting, as in\n"
+    "disc_demo (e.g. --set time_stages=0: no per-stage clock, whose laps wait for the device).\n";
 
 struct options {
   std::string backend = DISC_HAS_CUDA ? "cuda" : "host", csv;
@@ -30,6 +33,7 @@ struct options {
   std::uint64_t seed = 1;
   int stride = 1, width = 640, height = 480, coverage_stride = 0;
   bool noise = true;
+  std::vector<std::string> settings;  ///< --set NAME=VALUE, in order
 };
 
 inline bool parse_on_off(std::string_view v, std::string_view flag) {
@@ -49,6 +53,10 @@ inline void check(const options& o) {
     throw usage_error{"--coverage-stride must be in [1, 64]"};
   if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
     throw usage_error{"--width and --height must be in [16, 8192]"};
+  disc::mapper_config scratch;  // a bad --set fails here, before any work
+  for (const auto& s : o.settings)
+    disc_examples::apply_setting(scratch, s);
+  disc::validate(scratch);
 }
 
 inline options parse_args(int argc, char** argv) {
@@ -88,6 +96,8 @@ inline options parse_args(int argc, char** argv) {
       o.height = parse<int>(value(), arg);
     else if (arg == "--noise")
       o.noise = parse_on_off(value(), arg);
+    else if (arg == "--set")
+      o.settings.emplace_back(value());
     else
       throw disc_examples::usage_error{"unknown argument " + std::string(arg)};
   }

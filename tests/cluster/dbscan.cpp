@@ -81,7 +81,34 @@ reference brute_force(const std::vector<vec3f>& pts, const std::vector<std::uint
   return out;
 }
 
-/// Runs dbscan and requires labels, core flags and cluster counts identical to the reference.
+/// The per-segment summary from reference labels: every cluster's points, the largest cluster
+/// (ties: the smaller id; -1 without any) with its points, and the drop rule.
+struct reference_summary {
+  std::vector<std::int32_t> cluster_points, kept_cluster, kept_points;
+  std::vector<std::uint8_t> dropped;
+};
+
+reference_summary summarise(const reference& r, const std::vector<std::uint32_t>& offsets,
+                            double min_keep_fraction) {
+  reference_summary out;
+  for (std::size_t s = 0; s + 1 < offsets.size(); ++s) {
+    std::vector<std::int32_t> size(static_cast<std::size_t>(r.cluster_count[s]), 0);
+    for (std::size_t i = offsets[s]; i < offsets[s + 1]; ++i)
+      if (r.labels[i] >= 0) ++size[static_cast<std::size_t>(r.labels[i])];
+    std::int32_t kept = -1, points = 0;
+    for (std::size_t c = 0; c < size.size(); ++c)
+      if (size[c] > points) kept = static_cast<std::int32_t>(c), points = size[c];
+    out.cluster_points.insert(out.cluster_points.end(), size.begin(), size.end());
+    out.kept_cluster.push_back(kept);
+    out.kept_points.push_back(points);
+    out.dropped.push_back(
+        kept < 0 || double(points) <= min_keep_fraction * double(offsets[s + 1] - offsets[s]));
+  }
+  return out;
+}
+
+/// Runs dbscan and requires labels, core flags, cluster counts and the per-segment summary
+/// identical to the reference.
 template <class P>
 disc::dbscan_result<disc::memory_space_t<P>> check(const P& policy, const std::vector<vec3f>& pts,
                                                    const std::vector<std::uint32_t>& offsets,
@@ -113,6 +140,11 @@ disc::dbscan_result<disc::memory_space_t<P>> check(const P& policy, const std::v
   for (auto c : want.cluster_count)
     total += static_cast<std::size_t>(c);
   CHECK(got.total_clusters == total);
+  const reference_summary sum = summarise(want, offsets, options.min_keep_fraction);
+  CHECK(disc::to_host(policy, got.cluster_points) == sum.cluster_points);
+  CHECK(disc::to_host(policy, got.kept_cluster) == sum.kept_cluster);
+  CHECK(disc::to_host(policy, got.kept_points) == sum.kept_points);
+  CHECK(disc::to_host(policy, got.dropped) == sum.dropped);
   // The unchecked overload (offsets trusted, not copied to the host) gives the same result.
   auto pv = disc_test::on(policy, pts);
   auto ov = disc_test::on(policy, offsets);

@@ -112,8 +112,7 @@ dbscan_result<memory_space_t<P>> dbscan_segments(const P& policy, view<const vec
   r.total_clusters =
       static_cast<std::size_t>(to_host(policy, r.cluster_offset.view().subview(n_seg, 1))[0]);
   r.cluster_points = buffer<std::int32_t, M>(policy, r.total_clusters);
-  dbscan_summarise(policy, r.labels, seg, offsets, r.cluster_offset, r.total_clusters,
-                   options.min_keep_fraction,
+  dbscan_summarise(policy, r.labels, seg, offsets, r.cluster_offset, options.min_keep_fraction,
                    {r.cluster_count.view(), r.kept_cluster.view(), r.kept_points.view(),
                     r.cluster_points.view(), r.dropped.view()});
   return r;

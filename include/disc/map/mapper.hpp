@@ -80,10 +80,11 @@ class mapper {
     st.overlapping_pairs = ov.size;
     const detail::node_descriptors nd{active.view(), map_.dino().features(), feats.dino.view(),
                                       map_.dino().channels()};
-    const auto root = detail::unite_nodes(policy_, nv, nd, config_.rule(), ov, st.unions);
+    const auto comps = detail::unite_nodes(policy_, nv, nd, config_.rule(), ov);
     st.time.overlap_ms = clock.lap();
     const auto plan =
-        detail::plan_frame(policy_, nv, root.view(), static_cast<std::uint32_t>(map_.size()));
+        detail::plan_frame(policy_, nv, comps, static_cast<std::uint32_t>(map_.size()));
+    st.unions = plan.unions;
     st.new_instances = plan.new_instances;
     apply(plan, nv, feats, st, false, [&](view<const std::uint32_t> survivors) {
       index_.update(policy_, map_.records(), survivors);
@@ -115,10 +116,9 @@ class mapper {
     rule.merge_overlap = config_.final_overlap;
     rule.merge_dino = config_.final_dino;
     rule.both_directions = true;
-    std::size_t unions = 0;
-    const auto root = detail::unite_nodes(policy_, nv, nd, rule, ov, unions);
+    const auto comps = detail::unite_nodes(policy_, nv, nd, rule, ov);
     const auto plan =
-        detail::plan_frame(policy_, nv, root.view(), static_cast<std::uint32_t>(map_.size()));
+        detail::plan_frame(policy_, nv, comps, static_cast<std::uint32_t>(map_.size()));
     frame_stats fs;
     detail::box_index<memory_space> rebuilt(policy_);
     apply(plan, nv, detail::frame_feature_rows<memory_space>{}, fs, true,
@@ -205,7 +205,7 @@ class mapper {
       map_.colour_storage().reserve(policy_, grown);
       map_.reserve_more(policy_, plan.new_instances, cv.keys.size());  // may move records, heap
       relations_.reserve(policy_, grown);
-      st.associated = detail::count_associated(policy_, old, plan, first_new);
+      st.associated = plan.associated;
     }
     detail::node_voxels nv = old;
     nv.records = map_.records();

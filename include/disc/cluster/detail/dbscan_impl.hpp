@@ -5,6 +5,7 @@
 #include <disc/cluster/detail/dbscan_union.hpp>
 #include <disc/cluster/detail/grid.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 
 #include <cstdint>
 #include <limits>
@@ -135,70 +136,59 @@ struct count_cluster_point {
   }
 };
 
-/// Writes cluster c's segment, and its size above the complement of its local id: the maximum per
-/// segment is the largest cluster, ties to the smaller id.
-struct write_cluster_key {
-  view<const std::int32_t> cluster_offset, sizes;
-  view<std::uint32_t> cs;
-  view<std::uint64_t> pk;
-  DISC_HD void operator()(std::size_t c) const {
-    const std::uint32_t s = segment_of(cluster_offset, static_cast<std::int64_t>(c));
-    cs[c] = s;
-    const auto local = static_cast<std::uint32_t>(c - cluster_offset[s]);
-    pk[c] = (std::uint64_t(sizes[c]) << 32) | (0xFFFFFFFFu - local);
+/// Cluster c's size above the complement of its (global) id: the maximum over a segment's
+/// clusters is its largest, ties to the smaller id; 0 for a segment without clusters (every
+/// cluster has a point).
+struct cluster_key {
+  view<const std::int32_t> sizes;
+  DISC_HD std::uint64_t operator()(std::size_t c) const {
+    return (std::uint64_t(sizes[c]) << 32) | (0xFFFFFFFFu - static_cast<std::uint32_t>(c));
   }
 };
 
-/// Unpacks run r's best key into its segment's kept cluster and point count.
-struct write_kept_cluster {
-  view<const std::uint32_t> rs;
-  view<const std::uint64_t> rb;
-  dbscan_summary_views out;
-  DISC_HD void operator()(std::size_t r) const {
-    out.kept_cluster[rs[r]] = static_cast<std::int32_t>(0xFFFFFFFFu - std::uint32_t(rb[r]));
-    out.kept_points[rs[r]] = static_cast<std::int32_t>(rb[r] >> 32);
-  }
-};
-
-/// Writes segment s's cluster count and whether it is dropped.
+/// Writes segment s's kept cluster (from its best key, see cluster_key), cluster count and
+/// whether it is dropped.
 struct write_segment_summary {
   view<const std::int32_t> cluster_offset;
   view<const std::uint32_t> offsets;
+  view<const std::uint64_t> best;
   double min_keep_fraction;
   dbscan_summary_views out;
   DISC_HD void operator()(std::size_t s) const {
+    const std::uint64_t k = best[s];
+    const auto global = static_cast<std::int32_t>(0xFFFFFFFFu - std::uint32_t(k));
+    out.kept_cluster[s] = k == 0 ? -1 : global - cluster_offset[s];
+    out.kept_points[s] = static_cast<std::int32_t>(k >> 32);
     out.cluster_count[s] = cluster_offset[s + 1] - cluster_offset[s];
     const double points = double(offsets[s + 1] - offsets[s]);
-    out.dropped[s] =
-        out.kept_cluster[s] < 0 || double(out.kept_points[s]) <= min_keep_fraction * points;
+    out.dropped[s] = k == 0 || double(out.kept_points[s]) <= min_keep_fraction * points;
   }
 };
 
+/// cluster_offset's values (non-negative) as unsigned offsets; reading an int32_t through its
+/// unsigned type is allowed.
+inline view<const std::uint32_t> unsigned_offsets(view<const std::int32_t> v) {
+  return {reinterpret_cast<const std::uint32_t*>(v.data()), v.size()};
+}
+
 /// Cluster sizes, then per segment the largest cluster (ties: the smaller id) and the drop rule:
 /// dropped when the kept cluster has <= min_keep_fraction * (segment points), so a segment
-/// without clusters is always dropped.
+/// without clusters is always dropped. Nothing is read back.
 template <class P, class M = memory_space_t<P>>
 void dbscan_summarise(const P& policy, view<const std::int32_t> labels,
                       view<const std::uint32_t> seg, view<const std::uint32_t> offsets,
-                      view<const std::int32_t> cluster_offset, std::size_t total,
-                      double min_keep_fraction, dbscan_summary_views out) {
+                      view<const std::int32_t> cluster_offset, double min_keep_fraction,
+                      dbscan_summary_views out) {
   const std::size_t n_seg = out.kept_cluster.size();
   fill(policy, out.cluster_points, std::int32_t{0});
-  fill(policy, out.kept_cluster, std::int32_t{-1});
-  fill(policy, out.kept_points, std::int32_t{0});
   for_each_index(policy, labels.size(),
                  count_cluster_point{labels, cluster_offset, seg, out.cluster_points});
-  buffer<std::uint32_t, M> cluster_seg(policy, total);
-  buffer<std::uint64_t, M> packed(policy, total);
+  buffer<std::uint64_t, M> best(policy, n_seg);
+  reduce_segments(policy, unsigned_offsets(cluster_offset), cluster_key{out.cluster_points},
+                  best.view(), std::uint64_t{0}, maximum{});
   for_each_index(
-      policy, total,
-      write_cluster_key{cluster_offset, out.cluster_points, cluster_seg.view(), packed.view()});
-  buffer<std::uint32_t, M> run_seg(policy, total);
-  buffer<std::uint64_t, M> run_best(policy, total);
-  const std::size_t runs = reduce_by_key(policy, cluster_seg, packed, run_seg, run_best, maximum{});
-  for_each_index(policy, runs, write_kept_cluster{run_seg.view(), run_best.view(), out});
-  for_each_index(policy, n_seg,
-                 write_segment_summary{cluster_offset, offsets, min_keep_fraction, out});
+      policy, n_seg,
+      write_segment_summary{cluster_offset, offsets, best.view(), min_keep_fraction, out});
 }
 
 }  // namespace disc::detail

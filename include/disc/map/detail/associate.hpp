@@ -137,26 +137,31 @@ struct unite_passed_pair {
   }
 };
 
-/// The frame's components: root[n] per node (the smallest node of its component).
+/// The frame's components: root[n] per node (the smallest node of its component), and how many
+/// pairs were united, left on the device (plan_frame reads it with its own counts).
+template <memory_space M>
+struct node_components {
+  buffer<std::uint32_t, M> root;
+  buffer<std::uint32_t, M> unions;  ///< one counter
+};
+
 template <class P, class M = memory_space_t<P>>
-buffer<std::uint32_t, M> unite_nodes(const P& policy, const node_voxels& nv,
-                                     const node_descriptors& nd, const association_rule& rule,
-                                     const node_overlaps<M>& ov, std::size_t& unions) {
+node_components<M> unite_nodes(const P& policy, const node_voxels& nv, const node_descriptors& nd,
+                               const association_rule& rule, const node_overlaps<M>& ov) {
   const std::uint32_t n = nv.nodes();
   const auto a = static_cast<std::uint32_t>(nv.active.size());
   buffer<std::uint8_t, M> ok(policy, ov.size);
   buffer<std::uint64_t, M> best(policy, n - a);
-  buffer<std::uint32_t, M> parent(policy, n), passed(policy, 1);
-  for_each_indices(policy, fill_loop(best, std::uint64_t{0}), sequence_loop(parent, 0u),
-                   fill_loop(passed, 0u));
+  node_components<M> c{buffer<std::uint32_t, M>(policy, n), buffer<std::uint32_t, M>(policy, 1)};
+  for_each_indices(policy, fill_loop(best, std::uint64_t{0}), sequence_loop(c.root, 0u),
+                   fill_loop(c.unions, 0u));
   best_instances(policy, nv, nd, rule, ov, ok.view(), best.view());
-  auto pv = parent.view();
+  auto pv = c.root.view();
   for_each_index(policy, ov.size,
                  unite_passed_pair{nv, nd, rule, ov.pairs.view(), ok.view(), best.view(), pv,
-                                   passed.view(), a});
+                                   c.unions.view(), a});
   uf_flatten(policy, pv);
-  unions = to_host(policy, passed)[0];
-  return parent;
+  return c;
 }
 
 /// What a frame changes: every node whose component holds a segment or several instances, with
@@ -168,7 +173,9 @@ struct frame_plan {
   buffer<std::uint32_t, M> new_roots;  ///< segment nodes that found a new instance, ascending
   buffer<std::uint32_t, M> merged_at;  ///< positions in nodes of instances merged into another
   std::size_t new_instances = 0;
-  std::uint32_t id_end = 0;  ///< every id the plan names is below it (the map's size after)
+  std::size_t associated = 0;  ///< segments that joined an instance of the map
+  std::size_t unions = 0;      ///< the components' union count (node_components::unions)
+  std::uint32_t id_end = 0;    ///< every id the plan names is below it (the map's size after)
 
   /// Radix bits that hold every id of the plan.
   [[nodiscard]] int id_bits() const { return key_bits_for(id_end > 0 ? id_end - 1 : 0); }
@@ -194,6 +201,30 @@ struct is_new_root {
   std::uint32_t a;
   view<const std::uint32_t> root;
   DISC_HD bool operator()(std::uint32_t i) const { return i >= a && root[i] == i; }
+};
+
+/// The sizes of a plan, read back in one value.
+struct plan_census {
+  std::size_t changed = 0, new_roots = 0, merged = 0, associated = 0, unions = 0;
+  DISC_HD friend plan_census operator+(plan_census x, plan_census y) {
+    return {x.changed + y.changed, x.new_roots + y.new_roots, x.merged + y.merged,
+            x.associated + y.associated, x.unions + y.unions};
+  }
+};
+
+/// Node i's share of the census. Roots are the smallest nodes, so a component with an instance
+/// has an instance root, whose id survives: an instance merges into another exactly when it is
+/// not its root, and a segment joins an existing instance exactly when its root is an instance.
+/// Node 0 carries the union counter.
+struct plan_census_of {
+  is_changed_node changed;
+  view<const std::uint32_t> unions;
+  DISC_HD plan_census operator()(std::size_t i) const {
+    const auto n = static_cast<std::uint32_t>(i);
+    const std::uint32_t a = changed.a, r = changed.root[n];
+    return {changed(n) ? 1u : 0u, n >= a && r == n ? 1u : 0u, n < a && r != n ? 1u : 0u,
+            n >= a && r < a ? 1u : 0u, i == 0 ? std::size_t{unions[0]} : 0};
+  }
 };
 
 /// new_id[new_roots[p]] = first_new + p.
@@ -233,34 +264,39 @@ struct is_merged_node {
 };
 
 /// The survivors of the changed nodes; new instances get ids first_new, first_new + 1, ... in
-/// the order of their smallest segment node.
+/// the order of their smallest segment node. One read back: the census of the plan's sizes.
 template <class P, class M = memory_space_t<P>>
-frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, view<const std::uint32_t> root,
+frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, const node_components<M>& comps,
                          std::uint32_t first_new) {
   const std::uint32_t n = nv.nodes();
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
+  const view<const std::uint32_t> root = comps.root.view();
   buffer<std::uint32_t, M> comp_size(policy, n);
   fill(policy, comp_size, 0u);
   auto cs = comp_size.view();
   for_each_index(policy, n, count_component_node{cs, root});
+  const is_changed_node changed{a, cs, root};
+  const plan_census c =
+      transform_reduce(policy, n, plan_census_of{changed, comps.unions.view()}, plan_census{});
   frame_plan<M> plan;
-  plan.nodes = buffer<std::uint32_t, M>(policy, n);
-  const std::size_t changed = select_indices(policy, n, plan.nodes, is_changed_node{a, cs, root});
-  plan.nodes.resize(policy, changed);
-  plan.new_roots = buffer<std::uint32_t, M>(policy, n);
-  plan.new_instances = select_indices(policy, n, plan.new_roots, is_new_root{a, root});
-  plan.new_roots.resize(policy, plan.new_instances);
+  plan.unions = c.unions;
+  plan.associated = c.associated;
+  plan.new_instances = c.new_roots;
   plan.id_end = first_new + static_cast<std::uint32_t>(plan.new_instances);
+  plan.nodes = buffer<std::uint32_t, M>(policy, c.changed);
+  plan.new_roots = buffer<std::uint32_t, M>(policy, c.new_roots);
+  detail::select_indices_known(policy, n, plan.nodes, changed);
+  detail::select_indices_known(policy, n, plan.new_roots, is_new_root{a, root});
   buffer<std::uint32_t, M> new_id(policy, n);
   auto ni = new_id.view();
   for_each_index(policy, plan.new_instances, assign_new_id{ni, plan.new_roots.view(), first_new});
-  plan.survivor = buffer<std::uint32_t, M>(policy, changed);
-  for_each_index(policy, changed,
+  plan.survivor = buffer<std::uint32_t, M>(policy, c.changed);
+  for_each_index(policy, c.changed,
                  survivor_of_node{plan.survivor.view(), plan.nodes.view(), root, a, nv.active, ni});
-  plan.merged_at = buffer<std::uint32_t, M>(policy, changed);
-  plan.merged_at.resize(policy, select_indices(policy, changed, plan.merged_at,
-                                               is_merged_node{a, plan.nodes.view(),
-                                                              plan.survivor.view(), nv.active}));
+  plan.merged_at = buffer<std::uint32_t, M>(policy, c.merged);
+  detail::select_indices_known(
+      policy, c.changed, plan.merged_at,
+      is_merged_node{a, plan.nodes.view(), plan.survivor.view(), nv.active});
   return plan;
 }
 

@@ -263,27 +263,6 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
   require_none_non_finite(bad.global, where, "the CLIP grid's global_embedding");
 }
 
-/// 1 when changed node nodes[j] is a segment whose survivor existed before the frame, else 0.
-struct associated_segment_count {
-  node_voxels nv;
-  view<const std::uint32_t> nodes;
-  view<const std::uint32_t> survivor;
-  std::size_t first_new;
-  DISC_HD std::size_t operator()(std::size_t j) const {
-    return !nv.is_instance(nodes[j]) && survivor[j] < first_new ? 1u : 0u;
-  }
-};
-
-/// Segment nodes of the plan that joined an instance that existed before the frame.
-template <class P, class M>
-std::size_t count_associated(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
-                             std::size_t first_new) {
-  return transform_reduce(
-      policy, plan.nodes.size(),
-      associated_segment_count{nv, plan.nodes.view(), plan.survivor.view(), first_new},
-      std::size_t{0}, plus{});
-}
-
 /// Whether instance i is alive with fewer voxels or observations than the minimums (drop_small).
 struct is_small_record {
   view<instance_record> rec;

@@ -54,6 +54,13 @@ patch(inc + "core/copy.hpp", [
     ("  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n",
      "  detail::call_counter::add(\"to_host\", true);\n"
      "  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n")])
+# The host runs a known-count selection as the counting one; on CUDA it reads nothing back.
+patch(inc + "core/detail/value_calls.hpp", [
+    ("                        Out out, Pred pred) {\n  static_cast<void>(select_range(",
+     "                        Out out, Pred pred) {\n  call_counter::add(\"select_indices_known\", false);\n"
+     "  const bool was_on = std::exchange(call_counter::on, false);\n"
+     "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
+     "  static_cast<void>(select_range(")])
 patch(inc + "map/mapper.hpp", [
     ("    detail::validate_frame(policy_, frame, map_, where);",
      "    detail::call_counter::stage = -1;\n    detail::validate_frame(policy_, frame, map_, where);"),

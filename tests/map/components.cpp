@@ -1,8 +1,8 @@
 // The mapper's bounded stages against their definitions on seeded random scenes: the frame's
 // region of the active instances (detail::region_items: instance voxels inside paired segment
 // boxes, then segment voxels) and the changed components' voxel sets built by merging
-// (detail::gather_component_voxels: the sorted union of every member's voxels, with hit counts
-// summed over the members and saturating, and its box).
+// (detail::plan_frame, then detail::gather_component_voxels: the sorted union of every member's
+// voxels, with hit counts summed over the members and saturating, and its box).
 #include "../support/test_support.hpp"
 
 #include <disc/map/detail/component_voxels.hpp>
@@ -187,46 +187,64 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     for (auto& c : comp)
       c = std::uint32_t(rng() % (nodes / 2 + 1));
     const auto first_new = std::uint32_t(n_inst);
-    std::vector<std::uint32_t> changed, survivor;
     std::vector<std::vector<std::uint32_t>> members(nodes);
     for (std::uint32_t n = 0; n < nodes; ++n)
       members[comp[n]].push_back(n);
+    // Roots as unite_nodes leaves them: every node points to its component's smallest node.
+    std::vector<std::uint32_t> root(nodes);
+    for (std::uint32_t n = 0; n < nodes; ++n)
+      root[n] = members[comp[n]][0];
+    const auto untouched = [&](std::uint32_t n) {
+      return members[comp[n]].size() == 1 && n < a;
+    };
+    // Survivors: the root instance's id, else new ids in the order of the root segments.
     std::uint32_t next_new = first_new;
     std::vector<std::uint32_t> surv_of(nodes, 0);
-    for (std::uint32_t c = 0; c < nodes; ++c) {
-      const auto& m = members[c];
-      if (m.empty() || (m.size() == 1 && m[0] < a)) continue;  // an untouched instance
-      merged += m.size() >= 2 && m[1] < a;
-      surv_of[c] = m[0] < a ? active[m[0]] : next_new++;
-    }
+    for (std::uint32_t n = 0; n < nodes; ++n)
+      if (root[n] == n && !untouched(n)) surv_of[n] = n < a ? active[n] : next_new++;
+    std::vector<std::uint32_t> changed, survivor, merged_at;
+    std::size_t associated = 0, base_voxels = 0, brought_voxels = 0, old_voxels = 0;
     std::map<std::uint32_t, std::map<std::uint64_t, std::uint32_t>> expect;  // voxel -> hits
     for (std::uint32_t n = 0; n < nodes; ++n) {
-      const auto& m = members[comp[n]];
-      if (m.size() == 1 && m[0] < a) continue;
-      changed.push_back(n);
-      survivor.push_back(surv_of[comp[n]]);
+      if (untouched(n)) continue;
       const auto& v = n < a ? sc.instances[active[n]] : sc.segments[n - a];
+      if (n < a && root[n] != n) merged_at.push_back(std::uint32_t(changed.size()));
+      merged += n < a && root[n] != n;
+      associated += n >= a && root[n] < a;
+      (n < a && root[n] == n ? base_voxels : brought_voxels) += v.size();
+      old_voxels += n < a ? v.size() : 0;
+      changed.push_back(n);
+      survivor.push_back(surv_of[root[n]]);
       for (std::size_t k = 0; k < v.size(); ++k) {
         const std::uint32_t h = n < a ? sc.hits[sc.records[active[n]].voxel_begin + k] : 1u;
-        auto& sum = expect[surv_of[comp[n]]][v[k].bits];
+        auto& sum = expect[surv_of[root[n]]][v[k].bits];
         saturated += sum + h > 65535;
         sum = std::min<std::uint32_t>(sum + h, 65535);
       }
     }
     const device_scene<TestType> d(policy, sc, active);
-    disc::detail::frame_plan<M> plan;
-    plan.nodes = disc::to_buffer(policy, changed);
-    plan.survivor = disc::to_buffer(policy, survivor);
-    plan.id_end = next_new;  // every id below it: the radix sorts of plan ids read only its bits
+    const disc::detail::node_components<M> comps{
+        disc::to_buffer(policy, root), disc::to_buffer(policy, std::vector<std::uint32_t>{7})};
+    const auto plan = disc::detail::plan_frame(policy, d.nodes(), comps, first_new);
+    CAPTURE(round, n_inst, n_seg, changed.size());
+    CHECK(disc::to_host(policy, plan.nodes) == changed);
+    CHECK(disc::to_host(policy, plan.survivor) == survivor);
+    CHECK(disc::to_host(policy, plan.merged_at) == merged_at);
+    CHECK(plan.new_instances == next_new - first_new);
+    CHECK(plan.id_end == next_new);
+    CHECK(plan.unions == (nodes > 0 ? 7u : 0u));  // without nodes there is nothing to unite
+    CHECK(plan.associated == associated);
+    CHECK(plan.base_voxels == base_voxels);
+    CHECK(plan.brought_voxels == brought_voxels);
+    CHECK(plan.old_voxels == old_voxels);
     const auto cv =
         disc::detail::gather_component_voxels(policy, d.nodes(), plan, first_new, voxel);
     const auto keys = disc::to_host(policy, cv.keys);
     const auto hits = disc::to_host(policy, cv.hits);
     REQUIRE(hits.size() == keys.size());
-    const auto survivors = disc::to_host(policy, cv.survivors);
+    const auto survivors = disc::to_host(policy, plan.survivors);
     const auto start = disc::to_host(policy, cv.start);
     const auto boxes = disc::to_host(policy, cv.boxes);
-    CAPTURE(round, n_inst, n_seg, changed.size());
     REQUIRE(survivors.size() == expect.size());
     REQUIRE(start.size() == survivors.size() + 1);
     std::size_t p = 0;

@@ -199,7 +199,7 @@ class mapper {
     buffer<std::uint32_t, memory_space> touched(policy_, 0);
     if (changes) {
       cv = detail::gather_component_voxels(policy_, old, plan, first_new, map_.voxel_size());
-      touched = detail::touched_ids(policy_, old, plan, cv.survivors.view());
+      touched = detail::touched_ids(policy_, old, plan, plan.survivors.view());
       map_.dino_storage().reserve(policy_, grown);
       map_.clip_storage().reserve(policy_, grown);
       map_.colour_storage().reserve(policy_, grown);
@@ -222,7 +222,7 @@ class mapper {
         st.merged = detail::apply_geometry(policy_, map_, nv, plan, cv, frames_);
         detail::apply_features(policy_, map_, nv, plan, feats.rows(), DinoRule{}, ClipRule{});
       }
-      then(cv.survivors.view());
+      then(plan.survivors.view());
     } catch (...) {
       map_.restore_state(policy_, saved);
       throw;

@@ -9,8 +9,8 @@
 #include <disc/core/fused.hpp>
 #include <disc/features/feature_bank.hpp>
 #include <disc/features/fusion.hpp>
-#include <disc/map/detail/associate.hpp>
 #include <disc/map/detail/component_voxels.hpp>
+#include <disc/map/detail/plan.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -56,15 +56,6 @@ void member_totals(const P& policy, const node_voxels& nv, const frame_plan<M>& 
                  add_member_totals{nv, survivors, plan.nodes.view(), plan.survivor.view(), frame,
                                    obs, first, last});
 }
-
-/// The voxels changed node nodes[j] takes out of the map: an instance's own; none for a segment.
-struct old_voxels_of {
-  node_voxels nv;
-  view<const std::uint32_t> nodes;
-  DISC_HD std::size_t operator()(std::size_t j) const {
-    return nv.is_instance(nodes[j]) ? nv.size(nodes[j]) : 0;
-  }
-};
 
 /// Writes component voxel i and its hits to heap slot fresh + i.
 struct write_component_voxel {
@@ -124,14 +115,13 @@ template <class P, class M>
 std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_voxels& nv,
                            const frame_plan<M>& plan, const component_voxels<M>& cv,
                            std::uint32_t frame) {
-  const std::size_t r = cv.survivors.size(), u = cv.keys.size();
+  const std::size_t r = plan.survivors.size(), u = cv.keys.size();
   buffer<std::uint32_t, M> obs(policy, r), first(policy, r), last(policy, r);
-  member_totals(policy, nv, plan, cv.survivors.view(), frame, obs.view(), first.view(),
+  member_totals(policy, nv, plan, plan.survivors.view(), frame, obs.view(), first.view(),
                 last.view());
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
-  const std::size_t old_voxels =
-      transform_reduce(policy, plan.nodes.size(), old_voxels_of{nv, cn}, std::size_t{0});
+  const std::size_t old_voxels = plan.old_voxels;
   const std::size_t merged = plan.merged_at.size();
   map.reserve_more(policy, plan.new_instances, u);  // may compact or move (a no-op when the
   // caller reserved first, as disc::mapper does): nv is stale after it
@@ -139,13 +129,14 @@ std::size_t apply_geometry(const P& policy, instance_map<M>& map, const node_vox
   const std::size_t fresh = map.heap_used();
   auto rec = map.records_storage();
   // Independent: the heap past `fresh`, the survivors' records, the merged instances' records.
-  for_each_indices(policy,
-                   index_loop{u, write_component_voxel{map.heap_storage(), map.hits_storage(),
-                                                       cv.keys.view(), cv.hits.view(), fresh}},
-                   index_loop{r, rebuild_survivor_record{rec, cv.survivors.view(), cv.boxes.view(),
-                                                         cv.start.view(), obs.view(), first.view(),
-                                                         last.view(), fresh}},
-                   index_loop{plan.nodes.size(), retire_merged_instance{nv.active, cn, sv, rec}});
+  for_each_indices(
+      policy,
+      index_loop{u, write_component_voxel{map.heap_storage(), map.hits_storage(), cv.keys.view(),
+                                          cv.hits.view(), fresh}},
+      index_loop{
+          r, rebuild_survivor_record{rec, plan.survivors.view(), cv.boxes.view(), cv.start.view(),
+                                     obs.view(), first.view(), last.view(), fresh}},
+      index_loop{plan.nodes.size(), retire_merged_instance{nv.active, cn, sv, rec}});
   map.commit(map.size() + plan.new_instances, fresh + u,
              map.alive_count() + plan.new_instances - merged, map.voxel_count() - old_voxels + u);
   return merged;

@@ -10,8 +10,9 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/detail/sorted_search.hpp>
-#include <disc/map/detail/associate.hpp>
+#include <disc/map/detail/plan.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -38,14 +39,14 @@ DISC_HD inline aabb<float> voxel_cube(voxel_key k, float voxel_size) {
   return {lo, lo + vec3f{voxel_size, voxel_size, voxel_size}};
 }
 
-/// The changed components' voxels, grouped by survivor, ascending within each.
+/// The changed components' voxels, grouped by survivor (frame_plan::survivors), ascending within
+/// each.
 template <memory_space M>
 struct component_voxels {
-  buffer<std::uint64_t, M> keys;       ///< voxel key bits
-  buffer<std::uint16_t, M> hits;       ///< per voxel: the observations that contained it
-  buffer<std::uint32_t, M> survivors;  ///< unique, ascending
-  buffer<aabb<float>, M> boxes;        ///< per survivor
-  buffer<std::uint32_t, M> start;      ///< per survivor + 1: first voxel in keys
+  buffer<std::uint64_t, M> keys;   ///< voxel key bits
+  buffer<std::uint16_t, M> hits;   ///< per voxel: the observations that contained it
+  buffer<aabb<float>, M> boxes;    ///< per survivor
+  buffer<std::uint32_t, M> start;  ///< per survivor + 1: first voxel in keys
 };
 
 /// (survivor, voxel) pairs with their hit counts.
@@ -90,8 +91,8 @@ survivor_voxels<M> member_voxels(const P& policy, const node_voxels& nv,
   auto cn = plan.nodes.view();
   auto sv = plan.survivor.view();
   buffer<std::uint32_t, M> offsets(policy, plan.nodes.size() + 1);
-  const std::size_t total =
-      range_offsets(policy, plan.nodes.size(), brought_voxel_count{nv, cn, sv}, offsets.view());
+  const std::size_t total = plan.brought_voxels;
+  range_offsets_known(policy, plan.nodes.size(), brought_voxel_count{nv, cn, sv}, offsets.view());
   survivor_voxels<M> out{buffer<std::uint64_t, M>(policy, total),
                          buffer<std::uint32_t, M>(policy, total),
                          buffer<std::uint16_t, M>(policy, total)};
@@ -243,53 +244,35 @@ struct component_parts {
   }
 };
 
-/// The survivors of a plan (unique, ascending).
-template <class P, class M = memory_space_t<P>>
-buffer<std::uint32_t, M> survivors_of(const P& policy, const frame_plan<M>& plan) {
-  buffer<std::uint32_t, M> s(policy, plan.survivor.size());
-  copy(policy, plan.survivor.view(), s.view());
-  sort_bits(policy, s.view(), plan.id_bits());
-  s.resize(policy, unique(policy, s));
-  return s;
-}
-
-/// cubes[i] = the cube of added voxel i.
-struct added_voxel_cube {
-  view<aabb<float>> cubes;
+/// The cube of added voxel i, as a reduction term.
+struct added_cube_of {
   view<const std::uint64_t> keys;
   float voxel_size;
-  DISC_HD void operator()(std::size_t i) const {
-    cubes[i] = voxel_cube(voxel_key{keys[i]}, voxel_size);
+  DISC_HD aabb<float> operator()(std::size_t i) const {
+    return voxel_cube(voxel_key{keys[i]}, voxel_size);
   }
 };
 
-/// boxes[p] = survivor p's base box (empty for a new id) merged with the union of its added
-/// voxels' cubes (grown[at] for groups[at] == survivors[p], if any).
+/// boxes[p] = survivor p's base box (empty for a new id) merged with `grown`, the union of its
+/// added voxels' cubes, in place.
 struct component_box {
   view<aabb<float>> boxes;
   component_parts cp;
-  view<const std::uint32_t> groups;
-  view<aabb<float>> grown;
   DISC_HD void operator()(std::size_t p) const {
-    aabb<float> box = cp.base_size(p) > 0 ? cp.rec[cp.survivors[p]].box : aabb<float>::empty();
-    const std::uint32_t at = lower_index(groups, cp.survivors[p]);
-    if (at < groups.size() && groups[at] == cp.survivors[p]) box = merge(box, grown[at]);
-    boxes[p] = box;
+    if (cp.base_size(p) > 0) boxes[p] = merge(cp.rec[cp.survivors[p]].box, boxes[p]);
   }
 };
 
-/// Per survivor: its base box (none for a new id) grown by the cubes of its added voxels.
+/// Per survivor: its base box (none for a new id) grown by the cubes of its added voxels (a
+/// segmented reduction over each survivor's added range; nothing read back).
 template <class P, class M = memory_space_t<P>>
 buffer<aabb<float>, M> component_boxes(const P& policy, const component_parts& cp,
-                                       const brought_voxels<M>& b, float voxel_size) {
-  const std::size_t n = b.added_keys.size(), r = cp.survivors.size();
-  buffer<aabb<float>, M> cubes(policy, n);
-  for_each_index(policy, n, added_voxel_cube{cubes.view(), b.added_keys.view(), voxel_size});
-  buffer<std::uint32_t, M> groups(policy, n);
-  buffer<aabb<float>, M> grown(policy, n);
-  const std::size_t g = reduce_by_key(policy, b.added_surv, cubes, groups, grown, box_union{});
+                                       float voxel_size) {
+  const std::size_t r = cp.survivors.size();
   buffer<aabb<float>, M> boxes(policy, r);
-  for_each_index(policy, r, component_box{boxes.view(), cp, groups.view().first(g), grown.view()});
+  reduce_segments(policy, cp.added_start, added_cube_of{cp.added_keys, voxel_size}, boxes.view(),
+                  aabb<float>::empty(), box_union{});
+  for_each_index(policy, r, component_box{boxes.view(), cp});
   return boxes;
 }
 
@@ -376,21 +359,21 @@ component_voxels<M> gather_component_voxels(const P& policy, const node_voxels& 
                                             const frame_plan<M>& plan, std::uint32_t first_new,
                                             float voxel_size) {
   component_voxels<M> out;
-  out.survivors = survivors_of(policy, plan);
-  const auto b = bring_voxels(policy, nv, plan, first_new, out.survivors.view());
-  const std::size_t r = out.survivors.size();
-  const component_parts cp{out.survivors.view(),
+  const auto b = bring_voxels(policy, nv, plan, first_new, plan.survivors.view());
+  const std::size_t r = plan.survivors.size();
+  const component_parts cp{plan.survivors.view(),
                            b.added_start.view(),
                            b.added_keys.view(),
                            nv.records,
                            nv.heap,
                            first_new};
   out.start = buffer<std::uint32_t, M>(policy, r + 1);
-  const std::size_t u = range_offsets(policy, r, component_voxel_count{cp}, out.start.view());
+  const std::size_t u = plan.base_voxels + b.added.size();
+  range_offsets_known(policy, r, component_voxel_count{cp}, out.start.view());
   out.keys = buffer<std::uint64_t, M>(policy, u);
   out.hits = buffer<std::uint16_t, M>(policy, u);
   place_voxels(policy, nv, cp, b, out);
-  out.boxes = component_boxes(policy, cp, b, voxel_size);
+  out.boxes = component_boxes<P, M>(policy, cp, voxel_size);
   return out;
 }
 

@@ -53,17 +53,26 @@ patch(inc + "core/copy.hpp", [
      "    copy(policy, src, dst);\n    detail::call_counter::on = was_on;\n"),
     ("  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n",
      "  detail::call_counter::add(\"to_host\", true);\n"
-     "  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n")])
-# The host runs a known-count selection as the counting one; on CUDA it reads nothing back.
+     "  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n"),
+    ("  static_assert((std::is_trivially_copyable_v<T> && ...));\n",
+     "  static_assert((std::is_trivially_copyable_v<T> && ...));\n"
+     "  detail::call_counter::add(\"read_each\", true);\n")])
+# The host runs a known-count selection as the counting one, and a reduction into device memory as
+# one that returns its value; on CUDA neither reads anything back.
 patch(inc + "core/detail/value_calls.hpp", [
     ("                        Out out, Pred pred) {\n  static_cast<void>(select_range(",
      "                        Out out, Pred pred) {\n  call_counter::add(\"select_indices_known\", false);\n"
      "  const bool was_on = std::exchange(call_counter::on, false);\n"
      "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
-     "  static_cast<void>(select_range(")])
+     "  static_cast<void>(select_range("),
+    ("                       Op op, T* result) {\n  *result = reduce_range(",
+     "                       Op op, T* result) {\n  call_counter::add(\"reduce_range_into\", false);\n"
+     "  const bool was_on = std::exchange(call_counter::on, false);\n"
+     "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
+     "  *result = reduce_range(")])
 patch(inc + "map/mapper.hpp", [
-    ("    detail::validate_frame(policy_, frame, map_, where);",
-     "    detail::call_counter::stage = -1;\n    detail::validate_frame(policy_, frame, map_, where);"),
+    ("    auto checks = detail::validate_frame(policy_, frame, map_, where);",
+     "    detail::call_counter::stage = -1;\n    auto checks = detail::validate_frame(policy_, frame, map_, where);"),
     ("    stage_clock clock(policy_, config_.time_stages);",
      "    detail::call_counter::stage = 0;\n    stage_clock clock(policy_, config_.time_stages);"),
     ("    double lap() {\n", "    double lap() {\n      ++detail::call_counter::stage;\n")])

@@ -79,6 +79,48 @@ TEMPLATE_TEST_CASE("reduce and transform_reduce match std::accumulate", "[core]"
   }
 }
 
+/// A value of a mixed layout for read_each: alignment gaps between the staged values.
+struct census_value {
+  std::uint8_t tag = 0;
+  std::uint64_t count = 0;
+  float share = 0;
+  friend bool operator==(const census_value&, const census_value&) = default;
+};
+
+TEMPLATE_TEST_CASE("transform_reduce_into and read_each give what transform_reduce returns",
+                   "[core]", DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  const auto square = [] DISC_HD(std::size_t i) {
+    return static_cast<std::uint64_t>(i * i);
+  };
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    disc::buffer<std::uint64_t, M> sum(policy, 3);
+    disc::fill(policy, sum, std::uint64_t{99});
+    disc::transform_reduce_into(policy, n, square, std::uint64_t{5}, disc::plus{},
+                                sum.view().subview(1, 2));  // writes the first element only
+    const auto host = random_integers<std::int32_t>(n + 1, n, -1000, 1000);
+    const auto dev = disc::to_buffer(policy, host);
+    const disc::buffer<census_value, M> mixed =
+        disc::to_buffer(policy, std::vector<census_value>{{7, n, 0.5f}});
+    const auto [s, first, last, c] =
+        disc::read_each(policy, sum.view().subview(1, 1), dev.view().first(1),
+                        dev.view().subview(n, 1), mixed.view());
+    REQUIRE(s == disc::transform_reduce(policy, n, square, std::uint64_t{5}));
+    REQUIRE(first == host.front());
+    REQUIRE(last == host.back());
+    REQUIRE(c == census_value{7, n, 0.5f});
+    REQUIRE(disc::to_host(policy, sum) == std::vector<std::uint64_t>{99, s, 99});
+  }
+  disc::buffer<int, M> empty(policy, 0);
+  REQUIRE_THROWS_WITH(disc::read_each(policy, empty.view()),
+                      Catch::Contains("disc::read_each") && Catch::Contains("empty"));
+  REQUIRE_THROWS_WITH(disc::transform_reduce_into(policy, 3, square, std::uint64_t{0}, disc::plus{},
+                                                  disc::view<std::uint64_t>{}),
+                      Catch::Contains("disc::transform_reduce_into"));
+}
+
 TEMPLATE_TEST_CASE("inclusive and exclusive scans match std", "[core]", DISC_TEST_POLICIES) {
   auto policy = make_policy<TestType>();
   for (std::size_t n : adversarial_sizes()) {

@@ -4,10 +4,12 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/detail/checks.hpp>
+#include <disc/core/detail/staging.hpp>
 #include <disc/core/execution.hpp>
 
 #include <cstring>
 #include <span>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -45,6 +47,50 @@ std::vector<std::remove_const_t<element_t<Src>>> to_host(const P& policy, Src&& 
   copy_any(policy, src, view(out));
   policy.synchronize();
   return out;
+}
+
+namespace detail {
+/// Bytes from `offset` up to the next multiple of `align`.
+constexpr std::size_t align_up(std::size_t offset, std::size_t align) {
+  return (offset + align - 1) / align * align;
+}
+}  // namespace detail
+
+/// The first element of each of the views `one...` (memory of the policy; trivially copyable),
+/// all read back with one wait for the policy: on CUDA, one asynchronous copy each into the
+/// thread's page-locked staging block, then one stream synchronisation, where to_host would make
+/// a round trip per value. The values reflect all work enqueued before the call. Throws
+/// disc::error for an empty view.
+template <execution_policy P, class... T>
+std::tuple<std::remove_const_t<T>...> read_each(const P& policy, view<T>... one) {
+  static_assert((std::is_trivially_copyable_v<T> && ...));
+  (require(!one.empty(), "disc::read_each", "a view to read is empty"), ...);
+  if constexpr (is_cuda_policy_v<P>) {
+#if DISC_HAS_CUDA
+    static_assert((sizeof(T) + ... + (alignof(std::max_align_t) * sizeof...(T)))
+                      <= detail::staging_block::capacity,
+                  "disc::read_each: the values exceed the staging block");
+    unsigned char* stage = detail::staging_block::get();
+    std::size_t at[sizeof...(T)];
+    std::size_t next = 0, k = 0;
+    ((at[k] = detail::align_up(next, alignof(T)), next = at[k++] + sizeof(T)), ...);
+    k = 0;
+    (check_cuda(cudaMemcpyAsync(stage + at[k++], one.data(), sizeof(T), cudaMemcpyDeviceToHost,
+                                policy.stream()),
+                "disc::read_each", "cudaMemcpyAsync"),
+     ...);
+    policy.synchronize();
+    k = 0;
+    return {[&] {
+      std::remove_const_t<T> v{};
+      std::memcpy(&v, stage + at[k++], sizeof(T));
+      return v;
+    }()...};
+#endif
+  } else {
+    static_cast<void>(policy);
+    return {one[0]...};
+  }
 }
 
 /// A buffer in the policy's memory space holding a copy of the host range `src`.

@@ -5,6 +5,7 @@
 // between disc::host and disc::cuda.
 #pragma once
 
+#include <disc/core/algorithm.hpp>
 #include <disc/core/detail/checks.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
 #include <disc/core/detail/value_calls.hpp>
@@ -35,6 +36,20 @@ T transform_reduce(const P& policy, std::size_t n, F f, T init, Op op = {}) {
   if (n == 0) return init;
   auto first = thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), f);
   return detail::reduce_range(policy, "disc::transform_reduce", first, n, init, op);
+}
+
+/// transform_reduce written to result[0] (memory of the policy) instead of returned: the host
+/// does not wait (read it later, e.g. with read_each beside other values).
+template <execution_policy P, class F, class T, class Op = plus>
+void transform_reduce_into(const P& policy, std::size_t n, F f, T init, Op op, view<T> result) {
+  require(!result.empty(), "disc::transform_reduce_into", "the result view is empty");
+  if (n == 0) {
+    fill(policy, result.first(1), init);
+    return;
+  }
+  auto first = thrust::make_transform_iterator(thrust::counting_iterator<std::size_t>(0), f);
+  detail::reduce_range_into(policy, "disc::transform_reduce_into", first, n, init, op,
+                            result.data());
 }
 
 /// out[i] = in[0] op ... op in[i]. `in` and `out` have equal sizes and may be the same view.

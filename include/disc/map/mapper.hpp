@@ -50,7 +50,7 @@ class mapper {
   template <feature_scalar T>
   frame_stats integrate(const frame_input<T>& frame) {
     constexpr const char* where = "disc::mapper::integrate";
-    detail::validate_frame(policy_, frame, map_, where);
+    auto checks = detail::validate_frame(policy_, frame, map_, where);
     frame_stats st;
     stage_clock clock(policy_, config_.time_stages);
     const auto fe = run_frontend(policy_, frame.camera, frame.depth, frame.camera_to_world,
@@ -60,7 +60,7 @@ class mapper {
     st.time.frontend_ms = clock.lap();
     const auto seg = detail::select_segments(policy_, fe, config_.min_segment_voxels);
     st.segments_used = seg.count;
-    const auto feats = detail::frame_features(policy_, frame, fe, seg, config_.quality);
+    const auto feats = detail::frame_features(policy_, frame, fe, seg, config_.quality, checks);
     st.time.features_ms = clock.lap();
     const auto cand =
         index_.candidates(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);
@@ -82,8 +82,13 @@ class mapper {
                                       map_.dino().channels()};
     const auto comps = detail::unite_nodes(policy_, nv, nd, config_.rule(), ov);
     st.time.overlap_ms = clock.lap();
-    const auto plan =
-        detail::plan_frame(policy_, nv, comps, static_cast<std::uint32_t>(map_.size()));
+    // The first read that the map's changes need; the frame's value checks come back with it.
+    const auto count = detail::count_plan(policy_, nv, comps);
+    const auto [census, non_finite, bad_rows] =
+        read_each(policy_, count.census.view(), checks.non_finite.view(), checks.bad_rows.view());
+    detail::frame_checks<memory_space>::require_none(non_finite, bad_rows, where);
+    const auto plan = detail::plan_frame(policy_, nv, comps, count, census,
+                                         static_cast<std::uint32_t>(map_.size()));
     st.unions = plan.unions;
     st.new_instances = plan.new_instances;
     apply(plan, nv, feats, st, false, [&](view<const std::uint32_t> survivors) {

@@ -110,21 +110,18 @@ struct is_bad_row_value {
   }
 };
 
-/// Checks the frame's rows before they reach the map: pooling and view quality keep finite
-/// inputs finite unless sums overflow, and this one pass stands in for the banks' own scans,
-/// which the mapper skips (see disc::unchecked_t).
+/// Counts, into bad_rows[0], the frame's row values that are not finite or are negative weights:
+/// pooling and view quality keep finite inputs finite unless sums overflow, and this one pass
+/// stands in for the banks' own scans, which the mapper skips (see disc::unchecked_t). Read
+/// with the plan (frame_checks).
 template <class P, class M>
-void require_valid_rows(const P& policy, const frame_feature_rows<M>& r) {
+void count_bad_rows(const P& policy, const frame_feature_rows<M>& r, view<std::size_t> bad_rows) {
   const is_bad_row_value f{
       {r.dino.view(), r.clip.view(), r.quality.view(), r.colour.view(), r.colour_weight.view()}};
   std::size_t n = 0;
   for (const auto& p : f.parts)
     n += p.size();
-  const std::size_t bad = transform_reduce(policy, n, f, std::size_t{0}, plus{});
-  require(bad == 0, "disc::mapper::integrate",
-          std::to_string(bad)
-              + " values of the frame's segment features, view qualities or colours are not "
-                "finite or are negative weights (grid values so large that pooling overflows?)");
+  transform_reduce_into(policy, n, f, std::size_t{0}, plus{}, bad_rows);
 }
 
 /// Element i of the rows (c per node) of the nodes' masks `mask`, from the pooled `features`.
@@ -178,10 +175,39 @@ struct segment_quality {
   DISC_HD void operator()(std::size_t j) const { quality[j] = factors[mask[j]].quality; }
 };
 
+/// Non-finite values in the frame's DINO features, CLIP features and CLIP global embedding.
+struct frame_non_finite {
+  std::size_t dino = 0, clip = 0, global = 0;
+  DISC_HD friend frame_non_finite operator+(frame_non_finite a, frame_non_finite b) {
+    return {a.dino + b.dino, a.clip + b.clip, a.global + b.global};
+  }
+};
+
+/// What the frame's value checks find, counted on the device as the stages run and read with the
+/// plan's census, before the map changes (each would otherwise be a wait for the device): the
+/// non-finite grid values (validate_frame) and the bad row values (frame_features).
+template <memory_space M>
+struct frame_checks {
+  buffer<frame_non_finite, M> non_finite;  ///< one value
+  buffer<std::size_t, M> bad_rows;         ///< one value
+
+  /// Throws disc::error for what the checks found (their values, read back).
+  static void require_none(const frame_non_finite& nf, std::size_t bad_rows, const char* where) {
+    require_none_non_finite(nf.dino, where, "the DINO grid's features");
+    require_none_non_finite(nf.clip, where, "the CLIP grid's features");
+    require_none_non_finite(nf.global, where, "the CLIP grid's global_embedding");
+    require(bad_rows == 0, where,
+            std::to_string(bad_rows)
+                + " values of the frame's segment features, view qualities or colours are not "
+                  "finite or are negative weights (grid values so large that pooling overflows?)");
+  }
+};
+
+/// The segment nodes' rows; their check is counted into checks.bad_rows.
 template <class P, class M, class T>
 frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
                                      const frontend_result<M>& fe, const segment_nodes<M>& seg,
-                                     const view_quality_config& qc) {
+                                     const view_quality_config& qc, frame_checks<M>& checks) {
   static_assert(sizeof(vec3f) == 3 * sizeof(float), "vec3f is three packed floats");
   const mask_set ms{f.masks.labels, f.masks.binary, f.masks.count,
                     static_cast<std::uint32_t>(f.masks.height),
@@ -206,17 +232,9 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
   out.quality = buffer<float, M>(policy, seg.count);
   for_each_index(policy, seg.count, segment_quality{out.quality.view(), q.view(), seg.mask.view()});
   segment_colours(policy, f.masks, f.colour, seg.mask.view(), out.colour, out.colour_weight);
-  require_valid_rows(policy, out);
+  count_bad_rows(policy, out, checks.bad_rows.view());
   return out;
 }
-
-/// Non-finite values in the frame's DINO features, CLIP features and CLIP global embedding.
-struct frame_non_finite {
-  std::size_t dino = 0, clip = 0, global = 0;
-  DISC_HD friend frame_non_finite operator+(frame_non_finite a, frame_non_finite b) {
-    return {a.dino + b.dino, a.clip + b.clip, a.global + b.global};
-  }
-};
 
 /// Value i of the three arrays one after the other, counted where it is not finite: one scan
 /// (and one read back) for all three.
@@ -232,10 +250,12 @@ struct frame_non_finite_at {
   }
 };
 
-/// The frame's checks against itself and the map (the front end checks depth, masks and pose).
+/// The frame's checks against itself and the map (the front end checks depth, masks and pose):
+/// sizes, channels and memory now; the grids' non-finite values counted into the returned checks
+/// (frame_checks::require_none throws for them once they are read).
 template <class P, class T, class M>
-void validate_frame(const P& policy, const frame_input<T>& f, const instance_map<M>& map,
-                    const char* where) {
+frame_checks<M> validate_frame(const P& policy, const frame_input<T>& f, const instance_map<M>& map,
+                               const char* where) {
   validate(f.camera, where);
   auto grid_matches = [&](const patch_grid<T>& g, const char* name, std::uint32_t channels) {
     require(g.image_rows == static_cast<std::uint32_t>(f.camera.height)
@@ -257,10 +277,10 @@ void validate_frame(const P& policy, const frame_input<T>& f, const instance_map
   validate(policy, unchecked, f.dino, where);
   validate(policy, unchecked, f.clip, where, true);
   const frame_non_finite_at<T> at{f.dino.features, f.clip.features, f.clip.global_embedding};
-  const auto bad = transform_reduce(policy, at.size(), at, frame_non_finite{}, plus{});
-  require_none_non_finite(bad.dino, where, "the DINO grid's features");
-  require_none_non_finite(bad.clip, where, "the CLIP grid's features");
-  require_none_non_finite(bad.global, where, "the CLIP grid's global_embedding");
+  frame_checks<M> checks{buffer<frame_non_finite, M>(policy, 1), buffer<std::size_t, M>(policy, 1)};
+  transform_reduce_into(policy, at.size(), at, frame_non_finite{}, plus{},
+                        checks.non_finite.view());
+  return checks;
 }
 
 /// Whether instance i is alive with fewer voxels or observations than the minimums (drop_small).

@@ -41,7 +41,7 @@ struct count_component_node {
 /// Whether node i changes: a segment (i >= a), or an instance in a component of several nodes.
 struct is_changed_node {
   std::uint32_t a;
-  view<std::uint32_t> comp_size;
+  view<const std::uint32_t> comp_size;
   view<const std::uint32_t> root;
   DISC_HD bool operator()(std::uint32_t i) const { return i >= a || comp_size[root[i]] >= 2; }
 };
@@ -146,21 +146,38 @@ struct is_merged_node {
   }
 };
 
-/// The frame's plan; new instances get ids first_new, first_new + 1, ... in the order of their
-/// smallest segment node. One read back: the census of the plan's sizes.
+/// The plan's sizes, counted on the device and not yet read (count_plan).
+template <memory_space M>
+struct plan_count {
+  buffer<std::uint32_t, M> comp_size;  ///< per node: its component's size, by root
+  buffer<plan_census, M> census;       ///< one value
+};
+
+template <class P, class M = memory_space_t<P>>
+plan_count<M> count_plan(const P& policy, const node_voxels& nv, const node_components<M>& comps) {
+  const std::uint32_t n = nv.nodes();
+  const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
+  plan_count<M> out{buffer<std::uint32_t, M>(policy, n), buffer<plan_census, M>(policy, 1)};
+  const view<const std::uint32_t> root = comps.root.view();
+  auto cs = out.comp_size.view();
+  fill(policy, cs, 0u);
+  for_each_index(policy, n, count_component_node{cs, root});
+  transform_reduce_into(policy, n,
+                        plan_census_of{nv, is_changed_node{a, cs, root}, comps.unions.view()},
+                        plan_census{}, plus{}, out.census.view());
+  return out;
+}
+
+/// The frame's plan from its count and the census read from it; new instances get ids
+/// first_new, first_new + 1, ... in the order of their smallest segment node. Reads nothing back.
 template <class P, class M = memory_space_t<P>>
 frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, const node_components<M>& comps,
+                         const plan_count<M>& count, const plan_census& c,
                          std::uint32_t first_new) {
   const std::uint32_t n = nv.nodes();
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
   const view<const std::uint32_t> root = comps.root.view();
-  buffer<std::uint32_t, M> comp_size(policy, n);
-  fill(policy, comp_size, 0u);
-  auto cs = comp_size.view();
-  for_each_index(policy, n, count_component_node{cs, root});
-  const is_changed_node changed{a, cs, root};
-  const plan_census c =
-      transform_reduce(policy, n, plan_census_of{nv, changed, comps.unions.view()}, plan_census{});
+  const is_changed_node changed{a, count.comp_size.view(), root};
   frame_plan<M> plan;
   plan.new_instances = c.new_roots;
   plan.associated = c.associated;
@@ -189,6 +206,15 @@ frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, const node_comp
       policy, c.changed, plan.merged_at,
       is_merged_node{a, plan.nodes.view(), plan.survivor.view(), nv.active});
   return plan;
+}
+
+/// count_plan, one read of its census, then the plan.
+template <class P, class M = memory_space_t<P>>
+frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, const node_components<M>& comps,
+                         std::uint32_t first_new) {
+  const plan_count<M> count = count_plan(policy, nv, comps);
+  const auto [c] = read_each(policy, count.census.view());
+  return plan_frame(policy, nv, comps, count, c, first_new);
 }
 
 }  // namespace disc::detail

@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
@@ -13,6 +14,7 @@
 #include <disc/voxel/voxel_key.hpp>
 
 #include <cstdint>
+#include <tuple>
 
 namespace disc::detail {
 
@@ -170,13 +172,21 @@ void segment_voxel_heads(const P& policy, const segment_point_source& src,
                  write_run_head_and_sum{src, ids, keys, head, sums, camera_centre});
 }
 
-/// Writes fv[run] = j where sorted point j starts a run (rv holds run id + 1 per point).
+/// Writes fv[run] = j where sorted point j starts a run (rv holds run id + 1 per point), and
+/// fv[runs] = the point count after the last: the runs as CSR offsets.
 struct write_run_first {
   view<const std::uint32_t> rv;
   view<std::uint32_t> fv;
   DISC_HD void operator()(std::size_t j) const {
     if (j == 0 || rv[j] != rv[j - 1]) fv[rv[j] - 1] = static_cast<std::uint32_t>(j);
+    if (j + 1 == rv.size()) fv[rv[j]] = static_cast<std::uint32_t>(rv.size());
   }
+};
+
+/// Sorted point j's contribution, as a reduction term.
+struct contribution_at {
+  view<const segment_voxel_sum> contrib;
+  DISC_HD segment_voxel_sum operator()(std::size_t j) const { return contrib[j]; }
 };
 
 /// Writes voxel r's outputs (key, count, centroid, normal, view direction, segment) from the
@@ -217,11 +227,16 @@ void finish_segment_voxels(const P& policy, const segment_point_source& src,
   segment_voxel_heads(policy, src, ids.view(), camera_centre, point_keys.view(), run.view(),
                       contrib.view());
   inclusive_scan(policy, run, run);  // run id + 1
-  buffer<std::uint32_t, M> run_ids(policy, m);
-  buffer<segment_voxel_sum, M> sums(policy, m);
-  const std::size_t u = reduce_by_key(policy, run, contrib, run_ids, sums, plus{});
-  buffer<std::uint32_t, M> first(policy, u), voxel_segment(policy, u);
+  const std::size_t u = m == 0 ? 0 : std::get<0>(read_each(policy, run.view().subview(m - 1, 1)));
+  buffer<std::uint32_t, M> first(policy, u + 1), voxel_segment(policy, u);
+  if (m == 0) fill(policy, first, 0u);
   for_each_index(policy, m, write_run_first{run.view(), first.view()});
+  // A thread per run, adding in point order (the same sums on both backends): runs are the few
+  // points of one voxel, too short for a block each.
+  buffer<segment_voxel_sum, M> sums(policy, u);
+  for_each_index(policy, u,
+                 reduce_each_segment<csr_bounds, contribution_at, segment_voxel_sum, plus>{
+                     {first.view()}, {contrib.view()}, sums.view(), {}, {}});
   out.keys = buffer<voxel_key, M>(policy, u);
   out.counts = buffer<std::uint32_t, M>(policy, u);
   out.centroids = buffer<vec3f, M>(policy, u);

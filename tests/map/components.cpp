@@ -154,7 +154,8 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
                                         d.heap.view(), voxel};
     disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> keys;
     disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> owners;
-    disc::detail::region_items(policy, rp, d.nodes(), keys, owners);
+    const std::size_t seg_total = sc.seg_keys.size();
+    disc::detail::region_items(policy, rp, d.nodes(), seg_total, keys, owners);
     const auto hk = disc::to_host(policy, keys);
     const auto ho = disc::to_host(policy, owners);
     std::vector<std::pair<std::uint64_t, std::uint32_t>> got;

@@ -26,6 +26,7 @@ struct segment_nodes {
   buffer<std::uint32_t, M> mask;         ///< the frame's mask index
   buffer<aabb<float>, M> boxes;          ///< union of the voxels' cubes
   std::size_t count = 0;
+  std::size_t voxels = 0;  ///< their voxels in all
 };
 
 /// Whether front-end segment i has at least min_voxels voxels (at least one).
@@ -34,6 +35,23 @@ struct has_min_voxels {
   std::uint32_t min_voxels;
   DISC_HD bool operator()(std::uint32_t i) const {
     return offsets[i + 1] - offsets[i] >= (min_voxels > 0 ? min_voxels : 1u);
+  }
+};
+
+/// The integrated segments and their voxels, counted in one pass.
+struct segment_census {
+  std::size_t segments = 0, voxels = 0;
+  DISC_HD friend segment_census operator+(segment_census a, segment_census b) {
+    return {a.segments + b.segments, a.voxels + b.voxels};
+  }
+};
+
+/// Front-end segment i's census term.
+struct segment_census_of {
+  has_min_voxels kept;
+  DISC_HD segment_census operator()(std::size_t i) const {
+    const auto s = static_cast<std::uint32_t>(i);
+    return kept(s) ? segment_census{1, kept.offsets[s + 1] - kept.offsets[s]} : segment_census{};
   }
 };
 
@@ -68,9 +86,13 @@ segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
   const std::size_t s = fe.voxels.segment_count;
   auto off = fe.voxels.offsets.view();
   segment_nodes<M> out;
-  buffer<std::uint32_t, M> ids(policy, s);
-  out.count = select_indices(policy, s, ids, has_min_voxels{off, min_voxels});
+  const has_min_voxels kept{off, min_voxels};
+  const segment_census c = transform_reduce(policy, s, segment_census_of{kept}, segment_census{});
+  out.count = c.segments;
+  out.voxels = c.voxels;
   const std::size_t n = out.count;
+  buffer<std::uint32_t, M> ids(policy, n);
+  detail::select_indices_known(policy, s, ids, kept);
   out.begin = buffer<std::uint32_t, M>(policy, n);
   out.voxel_count = buffer<std::uint32_t, M>(policy, n);
   out.mask = buffer<std::uint32_t, M>(policy, n);

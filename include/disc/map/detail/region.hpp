@@ -217,15 +217,15 @@ struct is_unique_item {
 };
 
 /// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
-/// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels,
-/// sorted by voxel with owners ascending and unique within a voxel.
+/// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels
+/// (seg_total of them), sorted by voxel with owners ascending and unique within a voxel.
 template <class P, class M = memory_space_t<P>>
 void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv,
-                  buffer<std::uint64_t, M>& keys, buffer<std::uint32_t, M>& owners) {
+                  std::size_t seg_total, buffer<std::uint64_t, M>& keys,
+                  buffer<std::uint32_t, M>& owners) {
   const auto a = static_cast<std::uint32_t>(nv.active.size());
   buffer<std::uint32_t, M> seg_offsets(policy, nv.seg_begin.size() + 1);
-  const std::size_t seg_total =
-      range_offsets(policy, nv.seg_begin.size(), segment_node_size{nv}, seg_offsets.view());
+  range_offsets_known(policy, nv.seg_begin.size(), segment_node_size{nv}, seg_offsets.view());
   region_voxels(policy, rp, 0, seg_total, keys, owners);
   const std::size_t inside = keys.size() - seg_total;
   auto kv = keys.view();

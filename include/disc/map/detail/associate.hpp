@@ -137,7 +137,7 @@ struct unite_passed_pair {
 };
 
 /// The frame's components: root[n] per node (the smallest node of its component), and how many
-/// pairs were united, left on the device (plan_frame reads it with its own counts).
+/// pairs were united, left on the device (count_plan adds it to the plan's census).
 template <memory_space M>
 struct node_components {
   buffer<std::uint32_t, M> root;

@@ -253,8 +253,8 @@ struct added_cube_of {
   }
 };
 
-/// boxes[p] = survivor p's base box (empty for a new id) merged with `grown`, the union of its
-/// added voxels' cubes, in place.
+/// boxes[p], the union of survivor p's added voxels' cubes, merged with its base box (a new id
+/// has none), in place.
 struct component_box {
   view<aabb<float>> boxes;
   component_parts cp;

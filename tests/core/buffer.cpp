@@ -82,6 +82,26 @@ TEMPLATE_TEST_CASE("buffers allocate, move, resize and round-trip through the ho
   used.resize(policy, 8, 0);
   REQUIRE(used.size() == 8);
 
+  // Within the allocation nothing moves or is copied: a cut to a compaction's count and a
+  // regrow keep the storage and the prefix; past it the buffer moves with `keep` elements.
+  auto cut = disc::to_buffer(policy, host);
+  const int* storage = cut.data();
+  cut.resize(policy, 5);
+  REQUIRE(cut.data() == storage);
+  REQUIRE(disc::to_host(policy, cut) == std::vector<int>(host.begin(), host.begin() + 5));
+  cut.resize(policy, 1000);
+  REQUIRE(cut.data() == storage);
+  const auto regrown = disc::to_host(policy, cut);
+  REQUIRE(std::vector<int>(regrown.begin(), regrown.begin() + 5)
+          == std::vector<int>(host.begin(), host.begin() + 5));
+  cut.resize(policy, 1001, 5);
+  REQUIRE(cut.size() == 1001);
+  const auto moved_on = disc::to_host(policy, cut);
+  REQUIRE(std::vector<int>(moved_on.begin(), moved_on.begin() + 5)
+          == std::vector<int>(host.begin(), host.begin() + 5));
+  cut.resize(policy, 0);
+  REQUIRE(cut.empty());
+
   std::vector<int> back(10, 0);
   disc::copy_any(policy, moved.view().first(10), disc::view<int>(back));
   policy.synchronize();

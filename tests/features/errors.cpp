@@ -65,6 +65,14 @@ TEMPLATE_TEST_CASE("features reject bad inputs with named errors", "[features]",
   auto q = disc::to_host(policy, disc::view_quality(policy, grid, p));
   REQUIRE(q[1].quality == 0.0f);
   REQUIRE(std::isfinite(q[0].quality));
+  // A zero global embedding has no direction to compare with (both forms check it).
+  auto zero_g = disc::to_buffer(policy, std::vector<float>(grid.channels, 0.0f));
+  auto zero_global = grid;
+  zero_global.global_embedding = zero_g.view();
+  require_disc_error([&] { disc::view_quality(policy, zero_global, p); },
+                     "disc::view_quality: global_embedding has zero length");
+  require_disc_error([&] { disc::view_quality(policy, disc::unchecked, zero_global, p); },
+                     "disc::view_quality: global_embedding has zero length");
 
   // Bank inputs live in the policy's memory: a std::vector given to a disc::cuda bank would be
   // read by a kernel (an illegal address on a GPU without HMM).

@@ -54,8 +54,15 @@ std::vector<disc::mask_verdict> verdicts_of(const P& policy, const std::vector<s
   auto masks = disc::frame_masks::from_labels(labels.view(), count, W, H, confidence.view());
   auto r =
       disc::filter_masks(policy, camera(), disc::depth_view::metres(depth.view(), W, H), masks, c);
-  REQUIRE(r.host_verdicts.size() == count);
-  return r.host_verdicts;
+  const auto verdicts = r.host_verdicts(policy);
+  REQUIRE(verdicts.size() == count);
+  // The kept list written on the device agrees with the verdicts.
+  std::vector<std::uint32_t> kept;
+  for (std::uint32_t k = 0; k < count; ++k)
+    if (verdicts[k] == disc::mask_verdict::kept) kept.push_back(k);
+  REQUIRE(r.kept_count == kept.size());
+  REQUIRE(disc::to_host(policy, r.kept) == kept);
+  return verdicts;
 }
 
 }  // namespace geometry_mask_filter_test
@@ -170,7 +177,7 @@ TEMPLATE_TEST_CASE("bbox ratio and segments of a binary stack", "[geometry]", DI
   c.max_bbox_ratio = 0.5;  // 100 of 200 pixels
   auto r = disc::filter_masks(policy, camera(), disc::depth_view::metres(depth, W, H),
                               disc::frame_masks::from_binary(bin, 4, W, H), c);
-  CHECK(r.host_verdicts == std::vector<V>{V::kept, V::large_bbox, V::kept, V::large_bbox});
+  CHECK(r.host_verdicts(policy) == std::vector<V>{V::kept, V::large_bbox, V::kept, V::large_bbox});
   CHECK(r.kept_count == 2);
   auto kept = disc::to_host(policy, r.kept);
   CHECK(kept[0] == 0);

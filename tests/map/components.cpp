@@ -2,10 +2,12 @@
 // region of the active instances (detail::region_items: instance voxels inside paired segment
 // boxes, then segment voxels) and the changed components' voxel sets built by merging
 // (detail::plan_frame, then detail::gather_component_voxels: the sorted union of every member's
-// voxels, with hit counts summed over the members and saturating, and its box).
+// voxels, with hit counts summed over the members and saturating, and its box); and the
+// voxels every two nodes share (detail::overlap_pairs) against a count over sets.
 #include "../support/test_support.hpp"
 
 #include <disc/map/detail/component_voxels.hpp>
+#include <disc/map/detail/overlap.hpp>
 #include <disc/map/detail/region.hpp>
 
 #include <algorithm>
@@ -124,6 +126,7 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
   const auto policy = disc_test::make_policy<TestType>();
   std::mt19937_64 rng(2026);
   std::size_t clipped = 0;  // instance items over all rounds: the test must exercise the clip
+  std::size_t repeats = 0;  // repeated items over all rounds: overlap_pairs must meet them
   for (int round = 0; round < 40; ++round) {
     const int n_inst = round == 0 ? 0 : static_cast<int>(rng() % 12) + 1;
     const int n_seg = round == 1 ? 0 : static_cast<int>(rng() % 8) + 1;
@@ -162,10 +165,65 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
     for (std::size_t j = 0; j < hk.size(); ++j)
       got.emplace_back(hk[j], ho[j]);
     CAPTURE(round, n_inst, n_seg, pairs.size());
+    // Sorted by (voxel, node); an instance voxel inside two of its pairs' boxes may repeat.
+    REQUIRE(std::is_sorted(got.begin(), got.end()));
+    repeats += got.size();
+    got.erase(std::unique(got.begin(), got.end()), got.end());
+    repeats -= got.size();
     REQUIRE(got
             == std::vector<std::pair<std::uint64_t, std::uint32_t>>(expect.begin(), expect.end()));
   }
   REQUIRE(clipped > 500);
+  REQUIRE(repeats > 0);
+}
+
+TEMPLATE_TEST_CASE("overlap pairs count the voxels every two nodes share", "[map][region]",
+                   DISC_TEST_POLICIES) {
+  const auto policy = disc_test::make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  std::mt19937_64 rng(4242);
+  for (int round = 0; round < 60; ++round) {
+    // Round 0 has no items, round 1 one, round 2 one voxel of every node (a long run), the
+    // rest random items over few voxels, with repeats (as region_items leaves them).
+    const std::uint32_t nodes = round == 2 ? 64 : std::uint32_t(1 + rng() % 40);
+    const std::size_t n = round == 0 ? 0 : round == 1 ? 1 : round == 2 ? 64 : rng() % 400;
+    const std::uint64_t voxels = 1 + rng() % 30;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> items;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint64_t k = round == 2 ? 7 : (rng() % voxels) * 0x9e3779b97f4a7c15ull;
+      items.emplace_back(k, round == 2 ? std::uint32_t(i) : std::uint32_t(rng() % nodes));
+    }
+    std::sort(items.begin(), items.end());
+    std::map<std::uint64_t, std::set<std::uint32_t>> owners_of;
+    for (const auto& [k, o] : items)
+      owners_of[k].insert(o);
+    std::map<std::uint64_t, std::uint32_t> expect;
+    for (const auto& [k, os] : owners_of)
+      for (auto a = os.begin(); a != os.end(); ++a)
+        for (auto b = std::next(a); b != os.end(); ++b)
+          ++expect[std::uint64_t(*a) << 32 | *b];
+    std::vector<std::uint64_t> hk;
+    std::vector<std::uint32_t> ho;
+    for (const auto& [k, o] : items) {
+      hk.push_back(k);
+      ho.push_back(o);
+    }
+    const disc::buffer<std::uint64_t, M> keys = disc::to_buffer(policy, hk);
+    const disc::buffer<std::uint32_t, M> owners = disc::to_buffer(policy, ho);
+    const auto ov = disc::detail::overlap_pairs(policy, keys, owners, nodes);
+    CAPTURE(round, n, nodes);
+    REQUIRE(ov.size == expect.size());
+    REQUIRE(ov.pairs.size() == ov.size);
+    REQUIRE(ov.shared.size() == ov.size);
+    const auto gp = disc::to_host(policy, ov.pairs);
+    const auto gs = disc::to_host(policy, ov.shared);
+    std::size_t j = 0;
+    for (const auto& [p, c] : expect) {
+      REQUIRE(gp[j] == p);
+      REQUIRE(gs[j] == c);
+      ++j;
+    }
+  }
 }
 
 TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[map][region]",

@@ -178,6 +178,11 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
     h.back() = std::numeric_limits<float>::infinity();
     return disc::to_buffer(policy, h);
   }();
+  const auto zero_global = [&] {
+    auto h = disc::to_host(policy, f1.input().clip.global_embedding);
+    std::fill(h.begin(), h.end(), 0.0f);
+    return disc::to_buffer(policy, h);
+  }();
   const auto bad_labels = [&] {
     auto h = disc::to_host(policy, f1.labels);
     h[h.size() / 2] = static_cast<std::int32_t>(f1.masks) + 1;
@@ -290,6 +295,8 @@ TEMPLATE_TEST_CASE("a frame that fails validation leaves the saved map byte for 
        "the CLIP grid's features holds 1 non-finite values"},
       {[&](frame_in& in) { in.clip.global_embedding = inf_global; },
        "the CLIP grid's global_embedding holds 1 non-finite values"},
+      {[&](frame_in& in) { in.clip.global_embedding = zero_global; },
+       "the CLIP grid's global_embedding has zero length"},
   };
   for (const auto& [spoil, says] : named) {
     auto in = f1.input();

@@ -111,7 +111,7 @@ TEMPLATE_TEST_CASE("run_frontend on a plane with outliers", "[map]", DISC_TEST_P
   const auto r = disc::run_frontend(policy, camera(), disc::depth_view::metres(depth, W, H), pose(),
                                     masks, cfg);
   REQUIRE(r.filtered.kept_count == 2);
-  REQUIRE(r.filtered.host_verdicts[2] == disc::mask_verdict::small_area);
+  REQUIRE(r.filtered.host_verdicts(policy)[2] == disc::mask_verdict::small_area);
   REQUIRE(r.dropped_segments(policy) == 0);
   const auto h = map_frontend_test::to_host(policy, r);
   const auto want = expected(s, cfg.voxel_size);

@@ -29,7 +29,8 @@ class buffer {
 
   /// `n` uninitialised elements. Throws `disc::error` if the allocation fails.
   template <policy_for<M> P>
-  buffer(const P& policy, std::size_t n) : handle_(detail::memory_handle<M>(policy)), size_(n) {
+  buffer(const P& policy, std::size_t n)
+      : handle_(detail::memory_handle<M>(policy)), size_(n), capacity_(n) {
     data_ = static_cast<T*>(handle_.allocate(n * sizeof(T), "disc::buffer"));
   }
 
@@ -38,13 +39,15 @@ class buffer {
   buffer(buffer&& other) noexcept
       : handle_(other.handle_),
         data_(std::exchange(other.data_, nullptr)),
-        size_(std::exchange(other.size_, 0)) {}
+        size_(std::exchange(other.size_, 0)),
+        capacity_(std::exchange(other.capacity_, 0)) {}
   buffer& operator=(buffer&& other) noexcept {
     if (this != &other) {
       release();
       handle_ = other.handle_;
       data_ = std::exchange(other.data_, nullptr);
       size_ = std::exchange(other.size_, 0);
+      capacity_ = std::exchange(other.capacity_, 0);
     }
     return *this;
   }
@@ -69,13 +72,18 @@ class buffer {
   T* begin() noexcept requires std::same_as<M, host_memory> { return data_; }
   T* end() noexcept requires std::same_as<M, host_memory> { return data_ + size_; }
 
-  /// Reallocates to `n` elements keeping the first min(n, size(), keep) of them; the rest are
-  /// uninitialised. A buffer used as capacity passes how much of it is in use as `keep`, so its
-  /// uninitialised tail is never copied. On failure the buffer is unchanged and `disc::error` is
-  /// thrown.
+  /// Makes the buffer `n` elements long keeping the first min(n, size(), keep) of them; the rest
+  /// are uninitialised. Within the allocation (a buffer cut to the count a compaction found, the
+  /// common case) nothing moves and nothing is copied: the allocation is kept until the buffer
+  /// dies. Past it the buffer reallocates, and a buffer used as capacity passes how much of it is
+  /// in use as `keep`, so its uninitialised tail is never copied. On failure the buffer is
+  /// unchanged and `disc::error` is thrown.
   template <policy_for<M> P>
   void resize(const P& policy, std::size_t n, std::size_t keep = ~std::size_t(0)) {
-    if (n == size_) return;
+    if (n <= capacity_) {
+      size_ = n;
+      return;
+    }
     buffer next(policy, n);
     const std::size_t kept = std::min(std::min(n, size_), keep);
     next.handle_.copy(next.data_, data_, kept * sizeof(T), "disc::buffer::resize");
@@ -84,9 +92,10 @@ class buffer {
 
  private:
   void release() noexcept {
-    if (data_ != nullptr) handle_.deallocate(data_, size_ * sizeof(T));
+    if (data_ != nullptr) handle_.deallocate(data_, capacity_ * sizeof(T));
     data_ = nullptr;
     size_ = 0;
+    capacity_ = 0;
   }
 
   friend disc::view<T> as_view(buffer& b) noexcept { return b.view(); }
@@ -95,6 +104,7 @@ class buffer {
   detail::memory_handle<M> handle_{};
   T* data_ = nullptr;
   std::size_t size_ = 0;
+  std::size_t capacity_ = 0;  ///< elements allocated
 };
 
 }  // namespace disc

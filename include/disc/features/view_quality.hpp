@@ -9,6 +9,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/copy.hpp>
 #include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/features/mask_pooling.hpp>
@@ -127,7 +128,8 @@ struct quality_of_mask {
   view<const float> mean_d;
   view<const std::uint32_t> off;
   view_quality_config cfg;
-  float g_norm, frame;
+  view<const float> g_sq;  ///< one value: the global embedding's squared length
+  float frame;
   bool has_geometry;
   DISC_HD void operator()(std::size_t k) const {
     quality_factors r{};
@@ -137,7 +139,7 @@ struct quality_of_mask {
       if (has_geometry && off[k + 1] > off[k])
         r.angle = facing_v[k] / static_cast<float>(off[k + 1] - off[k]);
       const dot_and_norm c = cos_v[k];
-      const float cosine = c.sq > 0.0f ? c.dot / (sqrtf(c.sq) * g_norm) : 0.0f;
+      const float cosine = c.sq > 0.0f ? c.dot / (sqrtf(c.sq) * sqrtf(g_sq[0])) : 0.0f;
       r.sem = fminf(fmaxf(cosine, 0.0f), 1.0f);
       r.dist = cfg.dist_offset + cfg.dist_scale * mean_d[k];
       r.geo = r.size * r.angle;
@@ -163,6 +165,40 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
   return view_quality(policy, unchecked, grid, pooled, geometry, config);
 }
 
+namespace detail {
+/// view_quality's passes with the global embedding's squared length in device memory (g_sq,
+/// one value, positive: the caller's check), so nothing waits for the device.
+template <execution_policy P, feature_scalar T>
+buffer<quality_factors, memory_space_t<P>> view_quality_with(
+    const P& policy, const patch_grid<T>& grid, const pooled_masks<memory_space_t<P>>& pooled,
+    const segment_geometry& geometry, const view_quality_config& config, view<const float> g_sq) {
+  using M = memory_space_t<P>;
+  const std::size_t channels = grid.channels;
+  buffer<dot_and_norm, M> cosines(policy, pooled.count);
+  reduce_rows(policy, channels,
+              cosine_terms<T>{pooled.features.view(), grid.global_embedding, channels},
+              cosines.view());
+  const bool has_geometry = !geometry.offsets.empty();
+  buffer<float, M> facing(policy, has_geometry ? pooled.count : 0);
+  if (has_geometry)
+    reduce_segments(policy, geometry.offsets, facing_of_voxel{geometry.rays, geometry.normals},
+                    facing.view());
+  buffer<quality_factors, M> out(policy, pooled.count);
+  for_each_index(policy, pooled.count,
+                 quality_of_mask{out.view(), cosines.view(), facing.view(), pooled.pixels.view(),
+                                 pooled.mean_distinctiveness.view(), geometry.offsets, config, g_sq,
+                                 static_cast<float>(grid.layout().pixel_count()), has_geometry});
+  return out;
+}
+
+/// The squared length of `grid`'s global embedding into g_sq (one value). Asynchronous.
+template <execution_policy P, feature_scalar T>
+void global_square(const P& policy, const patch_grid<T>& grid, view<float> g_sq) {
+  const auto g = grid.global_embedding;
+  transform_reduce_into(policy, g.size(), square_of<T>{g}, 0.0f, plus{}, g_sq);
+}
+}  // namespace detail
+
 /// view_quality without the scans of the grid's values and the geometry's offsets (see
 /// disc::unchecked_t).
 template <execution_policy P, feature_scalar T>
@@ -176,28 +212,11 @@ buffer<quality_factors, memory_space_t<P>> view_quality(
           "pooled features have " + std::to_string(pooled.channels) + " channels but the grid "
               + std::to_string(grid.channels));
   detail::validate_geometry(policy, geometry, pooled.count, where, /*scan_offsets=*/false);
-  const auto g = grid.global_embedding;
-  const float g_sq = transform_reduce(policy, g.size(), detail::square_of<T>{g}, 0.0f);
-  require(g_sq > 0.0f, where, "global_embedding has zero length");
-
-  using M = memory_space_t<P>;
-  const std::size_t channels = grid.channels;
-  buffer<detail::dot_and_norm, M> cosines(policy, pooled.count);
-  detail::reduce_rows(policy, channels,
-                      detail::cosine_terms<T>{pooled.features.view(), g, channels}, cosines.view());
-  const bool has_geometry = !geometry.offsets.empty();
-  buffer<float, M> facing(policy, has_geometry ? pooled.count : 0);
-  if (has_geometry)
-    detail::reduce_segments(policy, geometry.offsets,
-                            detail::facing_of_voxel{geometry.rays, geometry.normals},
-                            facing.view());
-  buffer<quality_factors, M> out(policy, pooled.count);
-  for_each_index(policy, pooled.count,
-                 detail::quality_of_mask{
-                     out.view(), cosines.view(), facing.view(), pooled.pixels.view(),
-                     pooled.mean_distinctiveness.view(), geometry.offsets, config, std::sqrt(g_sq),
-                     static_cast<float>(grid.layout().pixel_count()), has_geometry});
-  return out;
+  buffer<float, memory_space_t<P>> g_sq(policy, 1);
+  detail::global_square(policy, grid, g_sq.view());
+  const auto [sq] = read_each(policy, g_sq.view());
+  require(sq > 0.0f, where, "global_embedding has zero length");
+  return detail::view_quality_with(policy, grid, pooled, geometry, config, g_sq.view());
 }
 
 }  // namespace disc

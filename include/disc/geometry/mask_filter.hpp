@@ -77,8 +77,8 @@ DISC_HD inline mask_verdict classify_mask(const mask_stats& s, float confidence,
   return mask_verdict::kept;
 }
 
-/// The outcome of filter_masks, in the policy's memory space (verdicts also on the host). Kept
-/// masks become segments 0 .. kept_count - 1 in ascending mask order.
+/// The outcome of filter_masks, in the policy's memory space. Kept masks become segments
+/// 0 .. kept_count - 1 in ascending mask order.
 template <memory_space M>
 struct mask_filter_result {
   static constexpr std::uint32_t no_segment = 0xffffffffu;
@@ -86,8 +86,13 @@ struct mask_filter_result {
   buffer<mask_verdict, M> verdicts;          ///< per mask
   buffer<std::uint32_t, M> segment_of_mask;  ///< per mask: its segment, or no_segment
   buffer<std::uint32_t, M> kept;             ///< kept_count values: each segment's mask, ascending
-  std::vector<mask_verdict> host_verdicts;   ///< the verdicts, copied for logging
   std::uint32_t kept_count = 0;              ///< segments
+
+  /// The verdicts copied to the host (for logging; one wait for the device).
+  template <policy_for<M> P>
+  [[nodiscard]] std::vector<mask_verdict> host_verdicts(const P& policy) const {
+    return to_host(policy, verdicts);
+  }
 };
 
 namespace detail {
@@ -143,8 +148,8 @@ struct mask_stats_kernel {
   }
 };
 
-/// The statistics of every mask; bad[0] (one value, in the policy's memory) counts the labels
-/// outside [0, count], which the kernel skips. Does not block.
+/// The statistics of every mask; bad[0] (in the policy's memory; every entry of bad is zeroed)
+/// counts the labels outside [0, count], which the kernel skips. Does not block.
 template <execution_policy P>
 buffer<mask_stats, memory_space_t<P>> mask_stats_counting(const P& policy, const frame_masks& masks,
                                                           const depth_view& depth,
@@ -212,13 +217,22 @@ struct classify_each_mask {
   }
 };
 
-/// Overwrites the segment number of every dropped mask k with no_segment.
+/// With flags scanned into segment numbers: records kept mask k as its segment's mask, and
+/// overwrites the segment number of a dropped one with no_segment; after the last mask, writes
+/// the number of segments.
 template <memory_space M>
 struct mark_dropped_mask {
   view<const mask_verdict> verdicts;
   view<std::uint32_t> flags;
+  view<std::uint32_t> kept;
+  view<std::uint32_t> kept_count;
   DISC_HD void operator()(std::size_t k) const {
-    if (verdicts[k] != mask_verdict::kept) flags[k] = mask_filter_result<M>::no_segment;
+    const bool keep = verdicts[k] == mask_verdict::kept;
+    if (k + 1 == flags.size()) kept_count[0] = flags[k] + (keep ? 1u : 0u);
+    if (keep)
+      kept[flags[k]] = static_cast<std::uint32_t>(k);
+    else
+      flags[k] = mask_filter_result<M>::no_segment;
   }
 };
 
@@ -241,9 +255,10 @@ mask_filter_result<memory_space_t<P>> filter_masks(const P& policy, const pinhol
   detail::validate_masks(policy, camera, masks, where);
   mask_filter_result<M> r;
   // Out-of-range labels are skipped by the statistics kernel, so their check can wait for the
-  // one round trip below: the verdicts come back, and the kept list is read off them.
-  buffer<std::uint32_t, M> bad(policy, 1);
-  r.stats = detail::mask_stats_counting(policy, masks, depth, bad.view());
+  // one round trip below, which also brings the number of kept masks; the kept list is written
+  // on the device.
+  buffer<std::uint32_t, M> counts(policy, 2);  // bad labels, kept masks
+  r.stats = detail::mask_stats_counting(policy, masks, depth, counts.view());
   const std::uint32_t n = masks.count;
   r.verdicts = buffer<mask_verdict, M>(policy, n);
   r.segment_of_mask = buffer<std::uint32_t, M>(policy, n);
@@ -253,14 +268,15 @@ mask_filter_result<memory_space_t<P>> filter_masks(const P& policy, const pinhol
                                             static_cast<double>(camera.pixel_count()),
                                             r.verdicts.view(), flags});
   exclusive_scan(policy, flags, flags, 0u);
-  for_each_index(policy, n, detail::mark_dropped_mask<M>{r.verdicts.view(), flags});
-  r.host_verdicts = to_host(policy, r.verdicts);
-  detail::require_labels_in_range(to_host(policy, bad)[0], masks, where);
-  std::vector<std::uint32_t> kept;
-  for (std::uint32_t k = 0; k < n; ++k)
-    if (r.host_verdicts[k] == mask_verdict::kept) kept.push_back(k);
-  r.kept_count = static_cast<std::uint32_t>(kept.size());
-  r.kept = to_buffer(policy, kept);
+  r.kept = buffer<std::uint32_t, M>(policy, n);
+  for_each_index(policy, n,
+                 detail::mark_dropped_mask<M>{r.verdicts.view(), flags, r.kept.view(),
+                                              counts.view().subview(1, 1)});
+  const auto [bad, kept] =
+      read_each(policy, counts.view().subview(0, 1), counts.view().subview(1, 1));
+  detail::require_labels_in_range(bad, masks, where);
+  r.kept_count = kept;
+  r.kept.resize(policy, kept);
   return r;
 }
 

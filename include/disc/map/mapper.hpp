@@ -84,9 +84,10 @@ class mapper {
     st.time.overlap_ms = clock.lap();
     // The first read that the map's changes need; the frame's value checks come back with it.
     const auto count = detail::count_plan(policy_, nv, comps);
-    const auto [census, non_finite, bad_rows] =
-        read_each(policy_, count.census.view(), checks.non_finite.view(), checks.bad_rows.view());
-    detail::frame_checks<memory_space>::require_none(non_finite, bad_rows, where);
+    const auto [census, non_finite, bad_rows, global_sq] =
+        read_each(policy_, count.census.view(), checks.non_finite.view(), checks.bad_rows.view(),
+                  checks.global_sq.view());
+    detail::frame_checks<memory_space>::require_none(non_finite, bad_rows, global_sq, where);
     const auto plan = detail::plan_frame(policy_, nv, comps, count, census,
                                          static_cast<std::uint32_t>(map_.size()));
     st.unions = plan.unions;

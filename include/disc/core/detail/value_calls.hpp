@@ -6,6 +6,7 @@
 #pragma once
 
 #include <disc/core/buffer.hpp>
+#include <disc/core/detail/staging.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
 
 #include <thrust/copy.h>
@@ -13,6 +14,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <string_view>
 
 #if DISC_HAS_CUDA
@@ -58,11 +60,15 @@ R cub_value(const cuda& policy, std::string_view where, std::string_view call, R
       cub_run(policy, where, call, 256, [&](void* temp, std::size_t& bytes, unsigned char* head) {
         return run(temp, bytes, reinterpret_cast<R*>(head));
       });
-  R value{};
+  // Through page-locked staging: one DMA, about 2 us less a read than into pageable memory
+  // (bench/core/read_back.cpp).
+  unsigned char* stage = staging_block::get();
   check_cuda(
-      cudaMemcpyAsync(&value, scratch.data(), sizeof(R), cudaMemcpyDeviceToHost, policy.stream()),
+      cudaMemcpyAsync(stage, scratch.data(), sizeof(R), cudaMemcpyDeviceToHost, policy.stream()),
       where, "cudaMemcpyAsync");
   check_cuda(cudaStreamSynchronize(policy.stream()), where, "cudaStreamSynchronize");
+  R value{};
+  std::memcpy(&value, stage, sizeof(R));
   return value;
 }
 #endif

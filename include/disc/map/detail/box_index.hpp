@@ -11,6 +11,7 @@
 #pragma once
 
 #include <disc/core.hpp>
+#include <disc/core/detail/runs.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/map/instance_map.hpp>
 #include <disc/spatial/lbvh.hpp>
@@ -137,29 +138,13 @@ struct emit_candidates {
   }
 };
 
-/// How many distinct pairs and distinct instances precede a position of the sorted hits.
-struct first_counts {
-  std::uint32_t pairs = 0, instances = 0;
-};
-struct add_first_counts {
-  DISC_HD first_counts operator()(first_counts a, first_counts b) const {
-    return {a.pairs + b.pairs, a.instances + b.instances};
-  }
-};
-
-/// at[i] = whether sorted hit i is the first of its pair and of its instance; at[n] = none.
-struct mark_firsts {
+/// Hits sorted by (instance, query): the group is the instance, the item the pair.
+struct hit_order {
   view<const std::uint64_t> hits;
-  view<first_counts> at;
-  DISC_HD void operator()(std::size_t i) const {
-    if (i == hits.size()) {
-      at[i] = {};
-      return;
-    }
-    const bool pair = i == 0 || hits[i] != hits[i - 1];
-    const bool instance = i == 0 || hits[i] >> 32 != hits[i - 1] >> 32;
-    at[i] = {pair ? 1u : 0u, instance ? 1u : 0u};
+  DISC_HD bool same_group(std::size_t i, std::size_t j) const {
+    return hits[i] >> 32 == hits[j] >> 32;
   }
+  DISC_HD bool same_item(std::size_t i, std::size_t j) const { return hits[i] == hits[j]; }
 };
 
 /// Writes sorted hit i, where it is the first of its pair or instance, to the slot the scanned
@@ -171,9 +156,8 @@ struct scatter_firsts {
   view<std::uint32_t> instances;
   DISC_HD void operator()(std::size_t i) const {
     const first_counts a = at[i], b = at[i + 1];
-    if (b.pairs != a.pairs) pairs[a.pairs] = hits[i];
-    if (b.instances != a.instances)
-      instances[a.instances] = static_cast<std::uint32_t>(hits[i] >> 32);
+    if (b.items != a.items) pairs[a.items] = hits[i];
+    if (b.groups != a.groups) instances[a.groups] = static_cast<std::uint32_t>(hits[i] >> 32);
   }
 };
 
@@ -202,11 +186,10 @@ class box_index {
     const buffer<std::uint64_t, M> hits = sorted_hits(policy, rec, queries, margin);
     const std::size_t n = hits.size();
     buffer<first_counts, M> at(policy, n + 1);
-    for_each_index(policy, n + 1, mark_firsts{hits.view(), at.view()});
-    exclusive_scan(policy, at, at, first_counts{}, add_first_counts{});
-    const first_counts total = to_host(policy, at.view().subview(n, 1))[0];
-    candidate_set<M> out{buffer<std::uint64_t, M>(policy, total.pairs),
-                         buffer<std::uint32_t, M>(policy, total.instances)};
+    count_firsts(policy, hit_order{hits.view()}, n, at.view());
+    const auto [total] = read_each(policy, at.view().subview(n, 1));
+    candidate_set<M> out{buffer<std::uint64_t, M>(policy, total.items),
+                         buffer<std::uint32_t, M>(policy, total.groups)};
     for_each_index(policy, n,
                    scatter_firsts{hits.view(), at.view(), out.pairs.view(), out.instances.view()});
     return out;

@@ -10,6 +10,7 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/runs.hpp>
 #include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/detail/sorted_search.hpp>
 #include <disc/map/detail/plan.hpp>
@@ -102,38 +103,60 @@ survivor_voxels<M> member_voxels(const P& policy, const node_voxels& nv,
   return out;
 }
 
-/// Whether pairs a and b (positions in surv and keys) are the same (survivor, voxel).
-struct same_survivor_voxel {
+/// Whether position j of the sorted permutation starts a new (survivor, voxel).
+struct is_new_survivor_voxel {
+  view<const std::uint32_t> order;
   view<const std::uint32_t> surv;
   view<const std::uint64_t> keys;
-  DISC_HD bool operator()(std::uint32_t a, std::uint32_t b) const {
-    return surv[a] == surv[b] && keys[a] == keys[b];
+  DISC_HD bool operator()(std::uint32_t j) const {
+    if (j == 0) return true;
+    const std::uint32_t a = order[j - 1], b = order[j];
+    return surv[a] != surv[b] || keys[a] != keys[b];
+  }
+};
+
+/// Writes unique pair r: its (voxel, survivor) and the saturating sum of its repeats' hits,
+/// positions [start[r], start[r + 1]) of the sorted permutation. A thread per pair: a voxel
+/// repeats in a few members at most.
+struct write_unique_pair {
+  view<const std::uint32_t> order, start;
+  view<const std::uint64_t> keys;
+  view<const std::uint32_t> surv;
+  view<const std::uint16_t> hits;
+  view<std::uint64_t> out_keys;
+  view<std::uint32_t> out_surv;
+  view<std::uint16_t> out_hits;
+  DISC_HD void operator()(std::size_t r) const {
+    const std::uint32_t first = order[start[r]];
+    std::uint32_t sum = 0;
+    for (std::uint32_t j = start[r]; j < start[r + 1]; ++j)
+      sum = saturating_hits{}(sum, hits[order[j]]);
+    out_keys[r] = keys[first];
+    out_surv[r] = surv[first];
+    out_hits[r] = static_cast<std::uint16_t>(sum);
   }
 };
 
 /// The unique (survivor, voxel) pairs of `v`, grouped by survivor and ascending, hits summed. The
 /// two stable radix sorts (the minor key first) order a permutation, so the hits ride along
-/// without a sort of their own, and repeats fold in one reduction over it.
+/// without a sort of their own, and repeats fold over the permutation's runs.
 template <class P, class M = memory_space_t<P>>
 survivor_voxels<M> unique_pairs(const P& policy, const survivor_voxels<M>& v, int id_bits) {
   const std::size_t n = v.keys.size();
   buffer<std::uint64_t, M> keys(policy, n);
-  buffer<std::uint32_t, M> order(policy, n), surv(policy, n), first(policy, n);
+  buffer<std::uint32_t, M> order(policy, n), surv(policy, n), start(policy, n + 1);
   for_each_indices(policy, copy_loop(v.keys, keys), sequence_loop(order, 0u));
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
   sort_by_key_bits(policy, surv.view(), order.view(), id_bits);
-  buffer<std::uint16_t, M> hits(policy, n);
-  gather(policy, order, v.hits, hits);
-  survivor_voxels<M> out{buffer<std::uint64_t, M>(policy, 0), buffer<std::uint32_t, M>(policy, 0),
-                         buffer<std::uint16_t, M>(policy, n)};
-  const std::size_t u = reduce_by_key(policy, order, hits, first, out.hits, saturating_hits{},
-                                      same_survivor_voxel{v.surv.view(), v.keys.view()});
-  out.keys = buffer<std::uint64_t, M>(policy, u);
-  out.surv = buffer<std::uint32_t, M>(policy, u);
-  for_each_indices(policy, gather_loop(first.view().first(u), v.keys, out.keys),
-                   gather_loop(first.view().first(u), v.surv, out.surv));
-  out.hits.resize(policy, u);
+  const std::size_t u = run_offsets(
+      policy, n, is_new_survivor_voxel{order.view(), v.surv.view(), v.keys.view()}, start.view());
+  survivor_voxels<M> out{buffer<std::uint64_t, M>(policy, u), buffer<std::uint32_t, M>(policy, u),
+                         buffer<std::uint16_t, M>(policy, u)};
+  for_each_index(
+      policy, u,
+      write_unique_pair{order.view(), start.view(), v.keys.view(), v.surv.view(), v.hits.view(),
+                        out.keys.view(), out.surv.view(), out.hits.view()});
   return out;
 }
 

@@ -207,17 +207,21 @@ struct frame_non_finite {
 
 /// What the frame's value checks find, counted on the device as the stages run and read with the
 /// plan's census, before the map changes (each would otherwise be a wait for the device): the
-/// non-finite grid values (validate_frame) and the bad row values (frame_features).
+/// non-finite grid values and the global embedding's length (validate_frame), and the bad row
+/// values (frame_features).
 template <memory_space M>
 struct frame_checks {
   buffer<frame_non_finite, M> non_finite;  ///< one value
   buffer<std::size_t, M> bad_rows;         ///< one value
+  buffer<float, M> global_sq;  ///< one value: the CLIP global embedding's squared length
 
   /// Throws disc::error for what the checks found (their values, read back).
-  static void require_none(const frame_non_finite& nf, std::size_t bad_rows, const char* where) {
+  static void require_none(const frame_non_finite& nf, std::size_t bad_rows, float global_sq,
+                           const char* where) {
     require_none_non_finite(nf.dino, where, "the DINO grid's features");
     require_none_non_finite(nf.clip, where, "the CLIP grid's features");
     require_none_non_finite(nf.global, where, "the CLIP grid's global_embedding");
+    require(global_sq > 0.0f, where, "the CLIP grid's global_embedding has zero length");
     require(bad_rows == 0, where,
             std::to_string(bad_rows)
                 + " values of the frame's segment features, view qualities or colours are not "
@@ -247,7 +251,7 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
       offsets.view(),
       view<const float>(reinterpret_cast<const float*>(fe.voxels.view_dirs.data()), 3 * v),
       view<const float>(reinterpret_cast<const float*>(fe.voxels.normals.data()), 3 * v)};
-  const auto q = view_quality(policy, unchecked, f.clip, clip, geo, qc);
+  const auto q = detail::view_quality_with(policy, f.clip, clip, geo, qc, checks.global_sq.view());
   frame_feature_rows<M> out;
   out.dino = node_rows(policy, dino, seg.mask.view());
   out.clip = node_rows(policy, clip, seg.mask.view());
@@ -299,9 +303,11 @@ frame_checks<M> validate_frame(const P& policy, const frame_input<T>& f, const i
   validate(policy, unchecked, f.dino, where);
   validate(policy, unchecked, f.clip, where, true);
   const frame_non_finite_at<T> at{f.dino.features, f.clip.features, f.clip.global_embedding};
-  frame_checks<M> checks{buffer<frame_non_finite, M>(policy, 1), buffer<std::size_t, M>(policy, 1)};
+  frame_checks<M> checks{buffer<frame_non_finite, M>(policy, 1), buffer<std::size_t, M>(policy, 1),
+                         buffer<float, M>(policy, 1)};
   transform_reduce_into(policy, at.size(), at, frame_non_finite{}, plus{},
                         checks.non_finite.view());
+  global_square(policy, f.clip, checks.global_sq.view());
   return checks;
 }
 

@@ -7,6 +7,7 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/runs.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/map/instance_map.hpp>
@@ -117,31 +118,77 @@ struct owner_pair_of {
   }
 };
 
+/// Items sorted by (voxel, node): the group is the voxel, the item the (voxel, node).
+struct item_order {
+  view<const std::uint64_t> keys;
+  view<const std::uint32_t> owners;
+  DISC_HD bool same_group(std::size_t i, std::size_t j) const { return keys[i] == keys[j]; }
+  DISC_HD bool same_item(std::size_t i, std::size_t j) const {
+    return keys[i] == keys[j] && owners[i] == owners[j];
+  }
+};
+
+/// Writes the owner of sorted item i, where it is the first of its (voxel, node), to the slot
+/// the scanned counts give it, and the voxels' runs over those slots (CSR, the end at i = n).
+struct scatter_item_firsts {
+  view<const std::uint32_t> owners;
+  view<const first_counts> at;
+  view<std::uint32_t> unique_owners;
+  view<std::uint32_t> run_start;
+  DISC_HD void operator()(std::size_t i) const {
+    const first_counts a = at[i];
+    if (i == owners.size()) {
+      run_start[a.groups] = a.items;
+      return;
+    }
+    const first_counts b = at[i + 1];
+    if (b.items != a.items) unique_owners[a.items] = owners[i];
+    if (b.groups != a.groups) run_start[a.groups] = a.items;
+  }
+};
+
+/// pairs[r] and shared[r]: the code of run r of the sorted codes and its length.
+struct write_code_run {
+  view<const std::uint64_t> codes;
+  view<const std::uint32_t> start;
+  view<std::uint64_t> pairs;
+  view<std::uint32_t> shared;
+  DISC_HD void operator()(std::size_t r) const {
+    pairs[r] = codes[start[r]];
+    shared[r] = start[r + 1] - start[r];
+  }
+};
+
 /// Every pair of nodes sharing a voxel, with the number of voxels shared, from (voxel, node)
-/// items sorted by voxel with owners ascending and unique within a voxel; owners are below
-/// `nodes`.
+/// items sorted by voxel with owners ascending (an item may repeat); owners are below `nodes`.
+/// Three waits for the device: the distinct items and voxels (one scan), the owner pairs, and
+/// the distinct pairs.
 template <class P, class M = memory_space_t<P>>
 node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& keys,
                                const buffer<std::uint32_t, M>& owners, std::uint32_t nodes) {
   const std::size_t items = keys.size();
-  auto kv = keys.view();
-  buffer<std::uint32_t, M> run_start(policy, items + 1);
-  const std::size_t runs = select_indices(policy, items, run_start, is_run_head<std::uint64_t>{kv});
-  fill(policy, run_start.view().subview(runs, 1), static_cast<std::uint32_t>(items));
+  buffer<first_counts, M> at(policy, items + 1);
+  count_firsts(policy, item_order{keys.view(), owners.view()}, items, at.view());
+  const auto [firsts] = read_each(policy, at.view().subview(items, 1));
+  const std::size_t runs = firsts.groups;
+  buffer<std::uint32_t, M> unique_owners(policy, firsts.items), run_start(policy, runs + 1);
+  for_each_index(
+      policy, items + 1,
+      scatter_item_firsts{owners.view(), at.view(), unique_owners.view(), run_start.view()});
   auto rs = run_start.view();
-  auto ov = owners.view();
   buffer<std::uint32_t, M> pair_offsets(policy, runs + 1);
   const std::size_t total = range_offsets(policy, runs, owner_pair_count{rs}, pair_offsets.view());
   buffer<std::uint64_t, M> codes(policy, total);
-  for_each_range_element(policy, pair_offsets.view(), total, owner_pair_of{rs, ov, codes.view()});
+  for_each_range_element(policy, pair_offsets.view(), total,
+                         owner_pair_of{rs, unique_owners.view(), codes.view()});
   sort_bits(policy, codes.view(), 32 + key_bits_for(nodes));
-  node_overlaps<M> out{buffer<std::uint64_t, M>(policy, total),
-                       buffer<std::uint32_t, M>(policy, total), 0};
-  buffer<std::uint32_t, M> ones(policy, total);
-  fill(policy, ones, 1u);
-  out.size = reduce_by_key(policy, codes, ones, out.pairs, out.shared, plus{});
-  out.pairs.resize(policy, out.size);
-  out.shared.resize(policy, out.size);
+  buffer<std::uint32_t, M> start(policy, total + 1);
+  node_overlaps<M> out;
+  out.size = run_offsets(policy, total, is_run_head<std::uint64_t>{codes.view()}, start.view());
+  out.pairs = buffer<std::uint64_t, M>(policy, out.size);
+  out.shared = buffer<std::uint32_t, M>(policy, out.size);
+  for_each_index(policy, out.size,
+                 write_code_run{codes.view(), start.view(), out.pairs.view(), out.shared.view()});
   return out;
 }
 

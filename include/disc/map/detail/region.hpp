@@ -207,18 +207,11 @@ struct segment_item {
   }
 };
 
-/// Whether sorted item j is the first of its (voxel, node).
-struct is_unique_item {
-  view<std::uint64_t> keys;
-  view<std::uint32_t> owners;
-  DISC_HD bool operator()(std::uint32_t j) const {
-    return j == 0 || keys[j] != keys[j - 1] || owners[j] != owners[j - 1];
-  }
-};
-
 /// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
 /// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels
-/// (seg_total of them), sorted by voxel with owners ascending and unique within a voxel.
+/// (seg_total of them), sorted by voxel with owners ascending. An instance voxel inside two of
+/// its pairs' boxes repeats: overlap_pairs counts it once, in the scan that finds the voxels'
+/// runs, so no compaction (and no wait) is spent on it here.
 template <class P, class M = memory_space_t<P>>
 void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv,
                   std::size_t seg_total, buffer<std::uint64_t, M>& keys,
@@ -234,15 +227,6 @@ void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv
   for_each_range_element(policy, seg_offsets.view(), seg_total,
                          segment_item{nv, a, inside, kv, ov});
   sort_by_key(policy, keys, owners);  // stable: owners stay ascending within a voxel
-  buffer<std::uint32_t, M> keep(policy, keys.size());
-  const std::size_t u = select_indices(policy, keys.size(), keep, is_unique_item{kv, ov});
-  if (u == keys.size()) return;
-  buffer<std::uint64_t, M> k2(policy, u);
-  buffer<std::uint32_t, M> o2(policy, u);
-  gather(policy, keep.view().first(u), keys, k2);
-  gather(policy, keep.view().first(u), owners, o2);
-  keys = std::move(k2);
-  owners = std::move(o2);
 }
 
 }  // namespace disc::detail

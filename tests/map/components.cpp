@@ -264,8 +264,10 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     std::vector<std::uint32_t> changed, survivor, merged_at;
     std::size_t associated = 0, base_voxels = 0, brought_voxels = 0, old_voxels = 0;
     std::map<std::uint32_t, std::map<std::uint64_t, std::uint32_t>> expect;  // voxel -> hits
+    std::set<std::uint32_t> fused_into, merged_into;  // the banks' distinct targets
     for (std::uint32_t n = 0; n < nodes; ++n) {
       if (untouched(n)) continue;
+      if (root[n] != n) (n < a ? merged_into : fused_into).insert(surv_of[root[n]]);
       const auto& v = n < a ? sc.instances[active[n]] : sc.segments[n - a];
       if (n < a && root[n] != n) merged_at.push_back(std::uint32_t(changed.size()));
       merged += n < a && root[n] != n;
@@ -296,6 +298,8 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     CHECK(plan.base_voxels == base_voxels);
     CHECK(plan.brought_voxels == brought_voxels);
     CHECK(plan.old_voxels == old_voxels);
+    CHECK(plan.fused_targets == fused_into.size());
+    CHECK(plan.merged_targets == merged_into.size());
     const auto cv =
         disc::detail::gather_component_voxels(policy, d.nodes(), plan, first_new, voxel);
     const auto keys = disc::to_host(policy, cv.keys);

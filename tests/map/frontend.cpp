@@ -146,47 +146,88 @@ TEMPLATE_TEST_CASE("run_frontend on the Replica frame equals its stages", "[map]
   for (std::size_t i = 0; i < lab.size(); ++i)  // a 6 x 4 grid of masks
     lab[i] = static_cast<std::int32_t>(1 + (i % img.width) * 6 / img.width
                                        + 6 * ((i / img.width) * 4 / img.height));
+  // The same masks as a binary stack: its elements are (mask, pixel) pairs, counted after the
+  // filter's read rather than with it.
+  std::vector<std::uint8_t> stack(24 * cam.pixel_count(), 0);
+  for (std::size_t i = 0; i < lab.size(); ++i)
+    stack[std::size_t(lab[i] - 1) * cam.pixel_count() + i] = 1;
   auto depth_buf = disc_test::on(policy, img.metres);
   auto lab_buf = disc_test::on(policy, lab);
+  auto stack_buf = disc_test::on(policy, stack);
   const auto depth = disc::depth_view::metres(depth_buf, cam.width, cam.height);
-  const auto masks = disc::frame_masks::from_labels(lab_buf, 24, cam.width, cam.height);
-  disc::frontend_config cfg;
-  cfg.stride = 2;
-  const auto r = disc::run_frontend(policy, cam, depth, m, masks, cfg);
-  // The same stages by hand.
-  const auto f = disc::filter_masks(policy, cam, depth, masks, cfg.filter);
-  const auto pts = disc::backproject_segments(policy, cam, depth, m, masks, f, {cfg.stride});
-  const auto all =
-      disc::voxelize_segments(policy, pts.points, pts.offsets, {}, {}, {0, 0, 0}, {cfg.voxel_size});
-  const auto db =
-      disc::dbscan(policy, all.centroids, all.offsets, cfg.dbscan_eps, cfg.dbscan_min_points);
-  const auto labels = disc::to_host(policy, db.labels);
-  const auto kept = disc::to_host(policy, db.kept_cluster);
-  const auto off = disc::to_host(policy, all.offsets);
-  const auto all_keys = disc::to_host(policy, all.keys);
-  const auto all_counts = disc::to_host(policy, all.counts);
-  std::vector<std::uint32_t> want_offsets{0}, want_counts;
-  std::vector<std::uint64_t> want_keys;
-  for (std::size_t s = 0; s + 1 < off.size(); ++s) {
-    for (std::uint32_t i = off[s]; i < off[s + 1]; ++i)
-      if (kept[s] >= 0 && labels[i] == kept[s]) {
-        want_keys.push_back(all_keys[i].bits);
-        want_counts.push_back(all_counts[i]);
-      }
-    want_offsets.push_back(static_cast<std::uint32_t>(want_keys.size()));
+  for (const bool binary : {false, true}) {
+    INFO("binary stack: " << binary);
+    const auto masks = binary ? disc::frame_masks::from_binary(stack_buf, 24, cam.width, cam.height)
+                              : disc::frame_masks::from_labels(lab_buf, 24, cam.width, cam.height);
+    disc::frontend_config cfg;
+    cfg.stride = 2;
+    const auto r = disc::run_frontend(policy, cam, depth, m, masks, cfg);
+    // The same stages by hand.
+    const auto f = disc::filter_masks(policy, cam, depth, masks, cfg.filter);
+    const auto pts = disc::backproject_segments(policy, cam, depth, m, masks, f, {cfg.stride});
+    const auto all = disc::voxelize_segments(policy, pts.points, pts.offsets, {}, {}, {0, 0, 0},
+                                             {cfg.voxel_size});
+    const auto db =
+        disc::dbscan(policy, all.centroids, all.offsets, cfg.dbscan_eps, cfg.dbscan_min_points);
+    const auto labels = disc::to_host(policy, db.labels);
+    const auto kept = disc::to_host(policy, db.kept_cluster);
+    const auto off = disc::to_host(policy, all.offsets);
+    const auto all_keys = disc::to_host(policy, all.keys);
+    const auto all_counts = disc::to_host(policy, all.counts);
+    const auto all_centroids = disc::to_host(policy, all.centroids);
+    std::vector<std::uint32_t> want_offsets{0}, want_counts;
+    std::vector<std::uint64_t> want_keys;
+    std::vector<disc::vec3f> want_centroids;
+    for (std::size_t s = 0; s + 1 < off.size(); ++s) {
+      for (std::uint32_t i = off[s]; i < off[s + 1]; ++i)
+        if (kept[s] >= 0 && labels[i] == kept[s]) {
+          want_keys.push_back(all_keys[i].bits);
+          want_counts.push_back(all_counts[i]);
+          want_centroids.push_back(all_centroids[i]);
+        }
+      want_offsets.push_back(static_cast<std::uint32_t>(want_keys.size()));
+    }
+    const auto h = map_frontend_test::to_host(policy, r);
+    REQUIRE(r.points.size() == pts.size());
+    REQUIRE(r.points.skipped_invalid_depth == pts.skipped_invalid_depth);
+    REQUIRE(h.offsets == want_offsets);
+    REQUIRE(h.counts == want_counts);
+    for (std::size_t i = 0; i < want_keys.size(); ++i) {
+      REQUIRE(h.keys[i].bits == want_keys[i]);
+      REQUIRE(h.centroids[i] == want_centroids[i]);  // the same sums in the same order
+    }
+    REQUIRE(r.noise_voxels == all.size() - want_keys.size());
+    REQUIRE(h.keys.size() > 1000);
+    // Walls and floor dominate the frame: most voxel normals agree with a neighbour's.
+    std::size_t zero = 0;
+    for (const auto& n : h.normals)
+      zero += disc::norm(n) == 0.0f;
+    REQUIRE(zero < h.normals.size() / 100);
   }
-  const auto h = map_frontend_test::to_host(policy, r);
-  REQUIRE(h.offsets == want_offsets);
-  REQUIRE(h.counts == want_counts);
-  for (std::size_t i = 0; i < want_keys.size(); ++i)
-    REQUIRE(h.keys[i].bits == want_keys[i]);
-  REQUIRE(r.noise_voxels == all.size() - want_keys.size());
-  REQUIRE(h.keys.size() > 1000);
-  // Walls and floor dominate the frame: most voxel normals agree with a neighbour's.
-  std::size_t zero = 0;
-  for (const auto& n : h.normals)
-    zero += disc::norm(n) == 0.0f;
-  REQUIRE(zero < h.normals.size() / 100);
+}
+
+TEMPLATE_TEST_CASE("run_frontend names a segment pixel whose point leaves the voxel key range",
+                   "[map]", DISC_TEST_POLICIES) {
+  using namespace map_frontend_test;
+  const auto policy = disc_test::make_policy<TestType>();
+  scene s = make_scene();
+  // Pixel 7 of row 3 (mask 1) sees 1e5 m away: 4e6 voxels of 2.5 cm, past 2^20.
+  s.depth[3 * W + 7] = 1e5f;
+  auto depth = disc_test::on(policy, s.depth);
+  auto labels = disc_test::on(policy, s.labels);
+  const auto masks = disc::frame_masks::from_labels(labels, 3, W, H);
+  disc_test::require_disc_error(
+      [&] {
+        disc::run_frontend(policy, camera(), disc::depth_view::metres(depth, W, H), pose(), masks);
+      },
+      "disc::run_frontend: the point of pixel " + std::to_string(3 * W + 7)
+          + " lies outside the voxel key range");
+  // Outside every mask the same pixel is not back-projected.
+  s.labels[3 * W + 7] = 0;
+  auto unlabelled = disc_test::on(policy, s.labels);
+  const auto r = disc::run_frontend(policy, camera(), disc::depth_view::metres(depth, W, H), pose(),
+                                    disc::frame_masks::from_labels(unlabelled, 3, W, H));
+  REQUIRE(r.voxels.size() > 0);
 }
 
 #if DISC_HAS_CUDA

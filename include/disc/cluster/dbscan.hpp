@@ -40,17 +40,23 @@ struct dbscan_result {
 
 namespace detail {
 
-/// Checks the scalar arguments and the points' census; returns the grid's cell side.
-template <class P>
-dbscan_census checked_census(const P& policy, view<const vec3f> points, float eps, int min_points,
-                             const dbscan_options& options, const char* where) {
+/// Checks the scalar arguments for n points.
+inline void check_dbscan_args(std::size_t n, float eps, int min_points,
+                              const dbscan_options& options, const char* where) {
   require(std::isfinite(eps) && eps > 0, where,
           "eps must be positive and finite, got " + std::to_string(eps));
   require(min_points >= 1, where, "min_points must be >= 1, got " + std::to_string(min_points));
   require(options.min_keep_fraction >= 0 && options.min_keep_fraction <= 1, where,
           "min_keep_fraction must lie in [0, 1], got " + std::to_string(options.min_keep_fraction));
-  require(points.size() < std::size_t(std::numeric_limits<std::int32_t>::max()), where,
+  require(n < std::size_t(std::numeric_limits<std::int32_t>::max()), where,
           "at most 2^31 - 2 points per call");
+}
+
+/// Checks the scalar arguments and the points' census (one wait for the device).
+template <class P>
+dbscan_census checked_census(const P& policy, view<const vec3f> points, float eps, int min_points,
+                             const dbscan_options& options, const char* where) {
+  check_dbscan_args(points.size(), eps, min_points, options, where);
   dbscan_census c = census_cells(policy, points, dbscan_cell_side(eps));
   require(c.first_non_finite == ~std::uint64_t(0), where,
           "point " + std::to_string(c.first_non_finite) + " is not finite");
@@ -81,15 +87,18 @@ void dbscan_label(const P& policy, view<const vec3f> points, view<const std::uin
 }  // namespace detail
 
 namespace detail {
-/// dbscan of the segments of valid CSR `offsets` (in the policy's memory): the body of both
-/// overloads, after their offset checks.
+/// dbscan of the segments of valid CSR `offsets` (in the policy's memory) with checked arguments
+/// and a census whose cell bounds hold every point's cell (wider bounds give the same result).
+/// With count_clusters false nothing is read back: total_clusters stays 0 and cluster_points
+/// holds a count for each of the first (unread) total clusters of its n entries, for a caller
+/// that needs only the labels and the per-segment summary.
 template <class P>
-dbscan_result<memory_space_t<P>> dbscan_segments(const P& policy, view<const vec3f> points,
-                                                 view<const std::uint32_t> offsets, float eps,
-                                                 int min_points, const dbscan_options& options,
-                                                 const char* where) {
+dbscan_result<memory_space_t<P>> dbscan_with_census(const P& policy, view<const vec3f> points,
+                                                    view<const std::uint32_t> offsets,
+                                                    const dbscan_census& census, float eps,
+                                                    int min_points, const dbscan_options& options,
+                                                    bool count_clusters) {
   using M = memory_space_t<P>;
-  const dbscan_census census = checked_census(policy, points, eps, min_points, options, where);
   const std::size_t n = points.size(), n_seg = offsets.size() - 1;
   dbscan_result<M> r{buffer<std::int32_t, M>(policy, n),
                      buffer<std::uint8_t, M>(policy, n),
@@ -109,13 +118,27 @@ dbscan_result<memory_space_t<P>> dbscan_segments(const P& policy, view<const vec
   } else {
     fill(policy, r.cluster_offset, std::int32_t{0});
   }
-  r.total_clusters =
-      static_cast<std::size_t>(to_host(policy, r.cluster_offset.view().subview(n_seg, 1))[0]);
-  r.cluster_points = buffer<std::int32_t, M>(policy, r.total_clusters);
+  if (count_clusters) {
+    r.total_clusters = static_cast<std::size_t>(
+        std::get<0>(read_each(policy, r.cluster_offset.view().subview(n_seg, 1))));
+  }
+  // Every cluster has a core point: n entries hold them all.
+  r.cluster_points = buffer<std::int32_t, M>(policy, count_clusters ? r.total_clusters : n);
   dbscan_summarise(policy, r.labels, seg, offsets, r.cluster_offset, options.min_keep_fraction,
                    {r.cluster_count.view(), r.kept_cluster.view(), r.kept_points.view(),
                     r.cluster_points.view(), r.dropped.view()});
   return r;
+}
+
+/// dbscan of the segments of valid CSR `offsets` (in the policy's memory): the body of both
+/// overloads, after their offset checks.
+template <class P>
+dbscan_result<memory_space_t<P>> dbscan_segments(const P& policy, view<const vec3f> points,
+                                                 view<const std::uint32_t> offsets, float eps,
+                                                 int min_points, const dbscan_options& options,
+                                                 const char* where) {
+  const dbscan_census census = checked_census(policy, points, eps, min_points, options, where);
+  return dbscan_with_census(policy, points, offsets, census, eps, min_points, options, true);
 }
 }  // namespace detail
 

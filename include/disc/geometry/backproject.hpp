@@ -144,6 +144,13 @@ struct write_pixel_segment {
   }
 };
 
+/// The world-frame point of pixel p (row-major, w columns) at its depth.
+DISC_HD inline vec3f pixel_point(const pinhole_camera& cam, const rigid_transform& pose,
+                                 const depth_view& depth, std::size_t w, std::size_t p) {
+  const float u = static_cast<float>(p % w), v = static_cast<float>(p / w);
+  return pose.apply(cam.unproject(u, v, depth.at(p)));
+}
+
 /// Writes pts[i] = the world-frame point of pixel pix[i] (row-major, w columns) at its depth.
 struct unproject_pixel {
   view<const std::uint32_t> pix;
@@ -153,23 +160,27 @@ struct unproject_pixel {
   pinhole_camera cam;
   depth_view depth;
   DISC_HD void operator()(std::size_t i) const {
-    const std::size_t p = pix[i];
-    const float u = static_cast<float>(p % w), v = static_cast<float>(p / w);
-    pts[i] = pose.apply(cam.unproject(u, v, depth.at(p)));
+    pts[i] = pixel_point(cam, pose, depth, w, pix[i]);
   }
 };
 
+/// The elements of the segment domain of `el` (pixels, or (segment, pixel) pairs).
+inline std::size_t element_count(const pinhole_camera& cam, const segment_element& el,
+                                 std::uint32_t segments) {
+  return el.masks.is_label_image() ? cam.pixel_count() : cam.pixel_count() * segments;
+}
+
+/// backproject_segments after its checks, with the elements' depth counts known.
 template <execution_policy P>
-segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const pinhole_camera& cam,
-                                                        const depth_view& depth,
-                                                        const rigid_transform& pose,
-                                                        const segment_element& el,
-                                                        std::uint32_t segments) {
+segment_points<memory_space_t<P>> backproject_counted(const P& policy, const pinhole_camera& cam,
+                                                      const depth_view& depth,
+                                                      const rigid_transform& pose,
+                                                      const segment_element& el,
+                                                      std::uint32_t segments,
+                                                      const depth_counts& counts) {
   using M = memory_space_t<P>;
   const std::size_t hw = cam.pixel_count();
-  const std::size_t elements = el.masks.is_label_image() ? hw : hw * segments;
-  const depth_counts counts =
-      transform_reduce(policy, elements, count_element_depth{el, depth}, depth_counts{}, plus{});
+  const std::size_t elements = element_count(cam, el, segments);
   segment_points<M> r;
   r.segment_count = segments;
   r.skipped_invalid_depth = counts.invalid;
@@ -192,6 +203,19 @@ segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const p
                  unproject_pixel{r.pixel.view(), static_cast<std::size_t>(cam.width),
                                  r.points.view(), pose, cam, depth});
   return r;
+}
+
+/// backproject_segments after its checks (one wait for the device: the depth counts).
+template <execution_policy P>
+segment_points<memory_space_t<P>> backproject_unchecked(const P& policy, const pinhole_camera& cam,
+                                                        const depth_view& depth,
+                                                        const rigid_transform& pose,
+                                                        const segment_element& el,
+                                                        std::uint32_t segments) {
+  const depth_counts counts =
+      transform_reduce(policy, element_count(cam, el, segments), count_element_depth{el, depth},
+                       depth_counts{}, plus{});
+  return backproject_counted(policy, cam, depth, pose, el, segments, counts);
 }
 
 }  // namespace detail

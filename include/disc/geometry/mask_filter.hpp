@@ -236,47 +236,66 @@ struct mark_dropped_mask {
   }
 };
 
+/// filter_masks up to its one read: the checks, statistics, verdicts, segment numbers and the
+/// kept list (room for every mask), with counts[0] = the out-of-range labels and counts[1] =
+/// the kept masks left on the device for finish_filter. A caller with more to read (the front
+/// end) reads them with it.
+template <execution_policy P>
+mask_filter_result<memory_space_t<P>> filter_masks_unread(
+    const P& policy, const pinhole_camera& camera, const depth_view& depth,
+    const frame_masks& masks, const mask_filter_config& config, view<std::uint32_t> counts,
+    const char* where) {
+  using M = memory_space_t<P>;
+  validate(camera, where);
+  require(!std::isnan(config.min_confidence) && !std::isnan(config.max_bbox_ratio)
+              && !std::isnan(config.max_aspect_ratio),
+          where, "filter thresholds must not be NaN");
+  validate_depth(policy, camera, depth, where);
+  validate_masks(policy, camera, masks, where);
+  mask_filter_result<M> r;
+  // Out-of-range labels are skipped by the statistics kernel, so their check can wait for the
+  // read that brings the number of kept masks.
+  r.stats = mask_stats_counting(policy, masks, depth, counts);
+  const std::uint32_t n = masks.count;
+  r.verdicts = buffer<mask_verdict, M>(policy, n);
+  r.segment_of_mask = buffer<std::uint32_t, M>(policy, n);
+  auto flags = r.segment_of_mask.view();
+  for_each_index(
+      policy, n,
+      classify_each_mask{masks.confidence, r.stats.view(), config,
+                         static_cast<double>(camera.pixel_count()), r.verdicts.view(), flags});
+  exclusive_scan(policy, flags, flags, 0u);
+  r.kept = buffer<std::uint32_t, M>(policy, n);
+  for_each_index(
+      policy, n,
+      mark_dropped_mask<M>{r.verdicts.view(), flags, r.kept.view(), counts.subview(1, 1)});
+  return r;
+}
+
+/// The last step of filter_masks, with the counts of filter_masks_unread read back.
+template <execution_policy P, memory_space M>
+void finish_filter(const P& policy, mask_filter_result<M>& r, std::uint32_t bad_labels,
+                   std::uint32_t kept, const frame_masks& masks, const char* where) {
+  require_labels_in_range(bad_labels, masks, where);
+  r.kept_count = kept;
+  r.kept.resize(policy, kept);
+}
+
 }  // namespace detail
 
 /// Mask statistics and the filters of `config`: a verdict per mask and the kept masks as
-/// segments. Errors as compute_mask_stats, and for NaN thresholds.
+/// segments. Errors as compute_mask_stats, and for NaN thresholds. One wait for the device.
 template <execution_policy P>
 mask_filter_result<memory_space_t<P>> filter_masks(const P& policy, const pinhole_camera& camera,
                                                    const depth_view& depth,
                                                    const frame_masks& masks,
                                                    const mask_filter_config& config = {}) {
   constexpr const char* where = "disc::filter_masks";
-  using M = memory_space_t<P>;
-  validate(camera, where);
-  require(!std::isnan(config.min_confidence) && !std::isnan(config.max_bbox_ratio)
-              && !std::isnan(config.max_aspect_ratio),
-          where, "filter thresholds must not be NaN");
-  detail::validate_depth(policy, camera, depth, where);
-  detail::validate_masks(policy, camera, masks, where);
-  mask_filter_result<M> r;
-  // Out-of-range labels are skipped by the statistics kernel, so their check can wait for the
-  // one round trip below, which also brings the number of kept masks; the kept list is written
-  // on the device.
-  buffer<std::uint32_t, M> counts(policy, 2);  // bad labels, kept masks
-  r.stats = detail::mask_stats_counting(policy, masks, depth, counts.view());
-  const std::uint32_t n = masks.count;
-  r.verdicts = buffer<mask_verdict, M>(policy, n);
-  r.segment_of_mask = buffer<std::uint32_t, M>(policy, n);
-  auto flags = r.segment_of_mask.view();
-  for_each_index(policy, n,
-                 detail::classify_each_mask{masks.confidence, r.stats.view(), config,
-                                            static_cast<double>(camera.pixel_count()),
-                                            r.verdicts.view(), flags});
-  exclusive_scan(policy, flags, flags, 0u);
-  r.kept = buffer<std::uint32_t, M>(policy, n);
-  for_each_index(policy, n,
-                 detail::mark_dropped_mask<M>{r.verdicts.view(), flags, r.kept.view(),
-                                              counts.view().subview(1, 1)});
+  buffer<std::uint32_t, memory_space_t<P>> counts(policy, 2);
+  auto r = detail::filter_masks_unread(policy, camera, depth, masks, config, counts.view(), where);
   const auto [bad, kept] =
       read_each(policy, counts.view().subview(0, 1), counts.view().subview(1, 1));
-  detail::require_labels_in_range(bad, masks, where);
-  r.kept_count = kept;
-  r.kept.resize(policy, kept);
+  detail::finish_filter(policy, r, bad, kept, masks, where);
   return r;
 }
 

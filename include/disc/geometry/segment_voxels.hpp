@@ -65,6 +65,37 @@ void check_voxelize_args(const P& policy, view<const vec3f> points, view<const s
   require_accessible(policy, normals, where, "normals");
 }
 
+/// voxelize_segments of valid CSR `offsets` (in the policy's memory), after the checks, with the
+/// census of the kept points known and none of them out of range: nothing waits but the run
+/// count.
+template <class P>
+segment_voxels<memory_space_t<P>> voxelize_counted(const P& policy, view<const vec3f> points,
+                                                   view<const std::uint32_t> offsets,
+                                                   view<const std::uint8_t> keep,
+                                                   view<const vec3f> normals, vec3f camera_centre,
+                                                   const segment_voxel_options& options,
+                                                   const point_census& c) {
+  using M = memory_space_t<P>;
+  buffer<std::uint32_t, M> seg(policy, points.size());
+  expand_segments(policy, offsets, seg.view());
+  const segment_point_source src{points, seg.view(), keep, normals, options.voxel_size};
+  segment_voxels<M> out;
+  out.segment_count = static_cast<std::uint32_t>(offsets.size() - 1);
+  out.skipped_non_finite = c.non_finite;
+  out.voxel_size = options.voxel_size;
+  finish_segment_voxels(policy, src, sort_segment_points(policy, src, c, out.segment_count),
+                        camera_centre, out);
+  return out;
+}
+
+/// Throws unless the census found no point outside the voxel key range (`what` names the index).
+inline void require_in_key_range(const point_census& c, const char* where, const char* what) {
+  if (c.first_out_of_range == ~std::uint64_t(0)) return;
+  throw error(where, std::string(what) + " " + std::to_string(c.first_out_of_range)
+                         + " lies outside the voxel key range (coordinates / voxel size beyond "
+                           "[-2^20, 2^20 - 1])");
+}
+
 /// voxelize_segments of valid CSR `offsets` (in the policy's memory), after the checks.
 template <class P>
 segment_voxels<memory_space_t<P>> voxelize_checked(const P& policy, view<const vec3f> points,
@@ -73,23 +104,11 @@ segment_voxels<memory_space_t<P>> voxelize_checked(const P& policy, view<const v
                                                    view<const vec3f> normals, vec3f camera_centre,
                                                    const segment_voxel_options& options,
                                                    const char* where) {
-  using M = memory_space_t<P>;
-  buffer<std::uint32_t, M> seg(policy, points.size());
-  expand_segments(policy, offsets, seg.view());
-  const segment_point_source src{points, seg.view(), keep, normals, options.voxel_size};
+  // The census reads only the points and flags; the segments are not needed for it.
+  const segment_point_source src{points, {}, keep, normals, options.voxel_size};
   const point_census c = kept_census(policy, src);
-  if (c.first_out_of_range != ~std::uint64_t(0)) {
-    throw error(where, "point " + std::to_string(c.first_out_of_range)
-                           + " lies outside the voxel key range (coordinates / voxel size beyond "
-                             "[-2^20, 2^20 - 1])");
-  }
-  segment_voxels<M> out;
-  out.segment_count = static_cast<std::uint32_t>(offsets.size() - 1);
-  out.skipped_non_finite = c.non_finite;
-  out.voxel_size = options.voxel_size;
-  finish_segment_voxels(policy, src, sort_segment_points(policy, src, c, out.segment_count),
-                        camera_centre, out);
-  return out;
+  require_in_key_range(c, where, "point");
+  return voxelize_counted(policy, points, offsets, keep, normals, camera_centre, options, c);
 }
 
 }  // namespace detail

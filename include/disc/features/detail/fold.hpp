@@ -69,9 +69,10 @@ struct target_segments {
   std::size_t segments = 0;
 };
 
+/// The observations sorted by target, segments not yet found.
 template <execution_policy P>
-target_segments<memory_space_t<P>> segment_by_target(const P& policy,
-                                                     view<const std::uint32_t> targets) {
+target_segments<memory_space_t<P>> sort_by_target(const P& policy,
+                                                  view<const std::uint32_t> targets) {
   using M = memory_space_t<P>;
   target_segments<M> s;
   s.order = buffer<std::uint32_t, M>(policy, targets.size());
@@ -79,8 +80,30 @@ target_segments<memory_space_t<P>> segment_by_target(const P& policy,
   s.start = buffer<std::uint32_t, M>(policy, targets.size());
   for_each_indices(policy, copy_loop(targets, s.target), sequence_loop(s.order));
   sort_by_key(policy, s.target, s.order);
+  return s;
+}
+
+/// The segments of `targets`, counted (one wait for the device).
+template <execution_policy P>
+target_segments<memory_space_t<P>> segment_by_target(const P& policy,
+                                                     view<const std::uint32_t> targets) {
+  auto s = sort_by_target(policy, targets);
   auto t = view<const std::uint32_t>(s.target.view());
   s.segments = select_indices(policy, t.size(), s.start, is_run_head<std::uint32_t>{t});
+  return s;
+}
+
+/// The segments of `targets`, for a caller that knows how many distinct targets there are:
+/// nothing waits.
+template <execution_policy P>
+target_segments<memory_space_t<P>> segment_by_target(const P& policy,
+                                                     view<const std::uint32_t> targets,
+                                                     std::size_t distinct) {
+  auto s = sort_by_target(policy, targets);
+  auto t = view<const std::uint32_t>(s.target.view());
+  select_indices_known(policy, t.size(), s.start.view().first(distinct),
+                       is_run_head<std::uint32_t>{t});
+  s.segments = distinct;
   return s;
 }
 

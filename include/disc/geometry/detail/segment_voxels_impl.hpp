@@ -47,15 +47,8 @@ struct segment_point_source {
 struct kept_point_census {
   segment_point_source src;
   DISC_HD point_census operator()(std::size_t i) const {
-    point_census c;
-    if (!src.keep.empty() && src.keep[i] == 0) return c;
-    voxel_key k;
-    const voxel_status st = voxel_of(src.points[i], src.voxel_size, k);
-    c.ok = st == voxel_status::ok ? 1u : 0u;
-    c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
-    c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
-    if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
-    return c;
+    if (!src.keep.empty() && src.keep[i] == 0) return {};
+    return census_of(src.points[i], src.voxel_size, i);
   }
 };
 

@@ -223,8 +223,10 @@ bank_updates<M> plan_bank_updates(const P& policy, const node_voxels& nv,
                    gather_loop(fv, plan.survivor, u.fused_into),
                    index_loop{nm, instance_id_at{u.merged.view(), nv.active, cn, mv}},
                    gather_loop(mv, plan.survivor, u.merged_into));
-  if (nf > 0) u.fused_groups = group_targets(policy, u.fused_into.view());
-  if (nm > 0) u.merged_groups = group_targets(policy, u.merged_into.view());
+  // The plan's census counted the distinct survivors of both lists: nothing waits here.
+  if (nf > 0) u.fused_groups = segment_by_target(policy, u.fused_into.view(), plan.fused_targets);
+  if (nm > 0)
+    u.merged_groups = segment_by_target(policy, u.merged_into.view(), plan.merged_targets);
   return u;
 }
 

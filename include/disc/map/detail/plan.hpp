@@ -25,17 +25,26 @@ struct frame_plan {
   std::size_t base_voxels = 0;     ///< the voxels of the survivors that exist (their bases)
   std::size_t brought_voxels = 0;  ///< the voxels of the changed nodes that are no base
   std::size_t old_voxels = 0;      ///< the voxels of the changed instances (all leave the heap)
+  std::size_t fused_targets = 0;   ///< survivors that segments other than their root join
+  std::size_t merged_targets = 0;  ///< survivors that other instances merge into
   std::uint32_t id_end = 0;        ///< every id the plan names is below it (the map's size after)
 
   /// Radix bits that hold every id of the plan.
   [[nodiscard]] int id_bits() const { return key_bits_for(id_end > 0 ? id_end - 1 : 0); }
 };
 
-/// Counts node i in the size of its component (comp_size[root[i]]).
+/// Counts node i in its component's size (comp_size[root[i]]), and, when it is not the root,
+/// in the component's joining segments or merging instances (joins[2 root] or joins[2 root + 1]).
 struct count_component_node {
+  std::uint32_t a;
   view<std::uint32_t> comp_size;
+  view<std::uint32_t> joins;
   view<const std::uint32_t> root;
-  DISC_HD void operator()(std::size_t i) const { atomic_fetch_add(comp_size[root[i]], 1u); }
+  DISC_HD void operator()(std::size_t i) const {
+    const std::uint32_t r = root[i];
+    atomic_fetch_add(comp_size[r], 1u);
+    if (r != i) atomic_fetch_add(joins[2 * std::size_t{r} + (i < a ? 1 : 0)], 1u);
+  }
 };
 
 /// Whether node i changes: a segment (i >= a), or an instance in a component of several nodes.
@@ -62,24 +71,34 @@ struct is_new_root {
 /// The sizes of a plan, read back in one value.
 struct plan_census {
   std::size_t changed = 0, survivors = 0, new_roots = 0, merged = 0, associated = 0, unions = 0,
-              base_voxels = 0, brought_voxels = 0, old_voxels = 0;
+              base_voxels = 0, brought_voxels = 0, old_voxels = 0, fused_targets = 0,
+              merged_targets = 0;
   DISC_HD friend plan_census operator+(plan_census x, plan_census y) {
-    return {x.changed + y.changed,         x.survivors + y.survivors,
-            x.new_roots + y.new_roots,     x.merged + y.merged,
-            x.associated + y.associated,   x.unions + y.unions,
-            x.base_voxels + y.base_voxels, x.brought_voxels + y.brought_voxels,
-            x.old_voxels + y.old_voxels};
+    return {x.changed + y.changed,
+            x.survivors + y.survivors,
+            x.new_roots + y.new_roots,
+            x.merged + y.merged,
+            x.associated + y.associated,
+            x.unions + y.unions,
+            x.base_voxels + y.base_voxels,
+            x.brought_voxels + y.brought_voxels,
+            x.old_voxels + y.old_voxels,
+            x.fused_targets + y.fused_targets,
+            x.merged_targets + y.merged_targets};
   }
 };
 
 /// Node i's share of the census. Roots are the smallest nodes, so a component with an instance
 /// has an instance root, whose id survives: an instance merges into another exactly when it is
 /// not its root, a segment joins an existing instance exactly when its root is an instance, and
-/// a survivor has a base exactly when its root is an instance. Node 0 carries the union counter
-/// (a frame without nodes has no pairs to unite).
+/// a survivor has a base exactly when its root is an instance. A root counts its component once
+/// among the survivors that segments join and that instances merge into (the feature banks'
+/// target groups). Node 0 carries the union counter (a frame without nodes has no pairs to
+/// unite).
 struct plan_census_of {
   node_voxels nv;
   is_changed_node changed;
+  view<const std::uint32_t> joins;
   view<const std::uint32_t> unions;
   DISC_HD plan_census operator()(std::size_t i) const {
     const auto n = static_cast<std::uint32_t>(i);
@@ -95,6 +114,8 @@ struct plan_census_of {
     out.base_voxels = base ? nv.size(n) : 0;
     out.brought_voxels = c && !base ? nv.size(n) : 0;
     out.old_voxels = c && instance ? nv.size(n) : 0;
+    out.fused_targets = r == n && joins[2 * i] > 0 ? 1 : 0;
+    out.merged_targets = r == n && joins[2 * i + 1] > 0 ? 1 : 0;
     return out;
   }
 };
@@ -150,6 +171,7 @@ struct is_merged_node {
 template <memory_space M>
 struct plan_count {
   buffer<std::uint32_t, M> comp_size;  ///< per node: its component's size, by root
+  buffer<std::uint32_t, M> joins;      ///< per node: its component's joining segments, merges
   buffer<plan_census, M> census;       ///< one value
 };
 
@@ -157,14 +179,16 @@ template <class P, class M = memory_space_t<P>>
 plan_count<M> count_plan(const P& policy, const node_voxels& nv, const node_components<M>& comps) {
   const std::uint32_t n = nv.nodes();
   const std::uint32_t a = static_cast<std::uint32_t>(nv.active.size());
-  plan_count<M> out{buffer<std::uint32_t, M>(policy, n), buffer<plan_census, M>(policy, 1)};
+  plan_count<M> out{buffer<std::uint32_t, M>(policy, n), buffer<std::uint32_t, M>(policy, 2 * n),
+                    buffer<plan_census, M>(policy, 1)};
   const view<const std::uint32_t> root = comps.root.view();
   auto cs = out.comp_size.view();
-  fill(policy, cs, 0u);
-  for_each_index(policy, n, count_component_node{cs, root});
-  transform_reduce_into(policy, n,
-                        plan_census_of{nv, is_changed_node{a, cs, root}, comps.unions.view()},
-                        plan_census{}, plus{}, out.census.view());
+  auto joins = out.joins.view();
+  for_each_indices(policy, fill_loop(cs, 0u), fill_loop(joins, 0u));
+  for_each_index(policy, n, count_component_node{a, cs, joins, root});
+  transform_reduce_into(
+      policy, n, plan_census_of{nv, is_changed_node{a, cs, root}, joins, comps.unions.view()},
+      plan_census{}, plus{}, out.census.view());
   return out;
 }
 
@@ -185,6 +209,8 @@ frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, const node_comp
   plan.base_voxels = c.base_voxels;
   plan.brought_voxels = c.brought_voxels;
   plan.old_voxels = c.old_voxels;
+  plan.fused_targets = c.fused_targets;
+  plan.merged_targets = c.merged_targets;
   plan.id_end = first_new + static_cast<std::uint32_t>(plan.new_instances);
   plan.nodes = buffer<std::uint32_t, M>(policy, c.changed);
   plan.survivors = buffer<std::uint32_t, M>(policy, c.survivors);

@@ -40,19 +40,24 @@ struct point_census {
   }
 };
 
+/// The census of one point p, named `index` should it be out of range.
+DISC_HD inline point_census census_of(vec3f p, float voxel_size, std::uint64_t index) {
+  voxel_key k;
+  const voxel_status st = voxel_of(p, voxel_size, k);
+  point_census c;
+  c.ok = st == voxel_status::ok ? 1u : 0u;
+  c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
+  c.first_out_of_range = st == voxel_status::out_of_range ? index : ~std::uint64_t(0);
+  if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
+  return c;
+}
+
 /// The census of point i alone.
 struct census_of_point {
   view<const vec3f> points;
   float voxel_size;
   DISC_HD point_census operator()(std::size_t i) const {
-    voxel_key k;
-    voxel_status st = voxel_of(points[i], voxel_size, k);
-    point_census c;
-    c.ok = st == voxel_status::ok ? 1u : 0u;
-    c.non_finite = st == voxel_status::non_finite ? 1u : 0u;
-    c.first_out_of_range = st == voxel_status::out_of_range ? i : ~std::uint64_t(0);
-    if (st == voxel_status::ok) c.lo = c.hi = k.coordinates();
-    return c;
+    return census_of(points[i], voxel_size, i);
   }
 };
 

@@ -51,14 +51,15 @@ patch(inc + "core/copy.hpp", [
      "  } else {\n    detail::call_counter::add(\"copy_any (cudaMemcpyAsync)\", false);\n"
      "    const bool was_on = std::exchange(detail::call_counter::on, false);\n"
      "    copy(policy, src, dst);\n    detail::call_counter::on = was_on;\n"),
-    ("  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n",
+    ("  std::vector<T> out(src.size());\n",
      "  detail::call_counter::add(\"to_host\", true);\n"
-     "  std::vector<std::remove_const_t<element_t<Src>>> out(src.size());\n"),
+     "  std::vector<T> out(src.size());\n"),
     ("  static_assert((std::is_trivially_copyable_v<T> && ...));\n",
      "  static_assert((std::is_trivially_copyable_v<T> && ...));\n"
      "  detail::call_counter::add(\"read_each\", true);\n")])
-# The host runs a known-count selection as the counting one, and a reduction into device memory as
-# one that returns its value; on CUDA neither reads anything back.
+# The host runs a known-count selection and one whose count goes to device memory as the counting
+# one, and a reduction into device memory as one that returns its value; on CUDA none of them
+# reads anything back.
 patch(inc + "core/detail/value_calls.hpp", [
     ("                        Out out, Pred pred) {\n  static_cast<void>(select_range(",
      "                        Out out, Pred pred) {\n  call_counter::add(\"select_indices_known\", false);\n"
@@ -69,7 +70,13 @@ patch(inc + "core/detail/value_calls.hpp", [
      "                       Op op, T* result) {\n  call_counter::add(\"reduce_range_into\", false);\n"
      "  const bool was_on = std::exchange(call_counter::on, false);\n"
      "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
-     "  *result = reduce_range(")])
+     "  *result = reduce_range("),
+    ("                       Out out, Pred pred, std::int64_t* count) {\n  *count = ",
+     "                       Out out, Pred pred, std::int64_t* count) {\n"
+     "  call_counter::add(\"select_indices_into\", false);\n"
+     "  const bool was_on = std::exchange(call_counter::on, false);\n"
+     "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
+     "  *count = ")])
 patch(inc + "map/mapper.hpp", [
     ("    auto checks = detail::validate_frame(policy_, frame, map_, where);",
      "    detail::call_counter::stage = -1;\n    auto checks = detail::validate_frame(policy_, frame, map_, where);"),

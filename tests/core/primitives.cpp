@@ -367,6 +367,19 @@ TEMPLATE_TEST_CASE("copy_if, select_indices and count_if keep order", "[core]",
     auto got_sel = disc::to_host(policy, sel);
     for (std::size_t i = 0; i < m; ++i)
       REQUIRE(got_sel[i] == want_idx[i]);
+
+    // The count left in device memory, read later: the same selection.
+    disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> later(policy, n);
+    disc::buffer<std::int64_t, disc::memory_space_t<TestType>> count(policy, 1);
+    disc::fill(policy, count, std::int64_t{-7});
+    disc::detail::select_indices_into(
+        policy, n, later, [=] DISC_HD(std::uint32_t i) { return (inv[i] & 1u) != 0; },
+        count.view());
+    const auto [c] = disc::read_each(policy, count.view());
+    REQUIRE(c == static_cast<std::int64_t>(want_idx.size()));
+    const auto got_later = disc::to_host(policy, later);
+    for (std::size_t i = 0; i < want_idx.size(); ++i)
+      REQUIRE(got_later[i] == want_idx[i]);
   }
 }
 

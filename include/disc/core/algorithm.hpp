@@ -232,6 +232,23 @@ void select_indices_known(const P& policy, std::size_t n, Out&& out_arg, Pred pr
   select_range_known(policy, "disc::select_indices", thrust::counting_iterator<I>(0), n,
                      out.begin(), pred);
 }
+
+/// select_indices with the count written to count[0] (in the policy's memory) instead of
+/// returned, for a caller that reads it later beside other values: nothing waits.
+template <execution_policy P, viewable Out, class Pred>
+void select_indices_into(const P& policy, std::size_t n, Out&& out_arg, Pred pred,
+                         view<std::int64_t> count) {
+  using I = std::remove_const_t<element_t<Out>>;
+  auto out = as_view(out_arg);
+  require_capacity(n, out.size(), "disc::select_indices", "out");
+  require(!count.empty(), "disc::select_indices", "the count view is empty");
+  if (n == 0) {
+    fill(policy, count.first(1), std::int64_t{0});
+    return;
+  }
+  select_range_into(policy, "disc::select_indices", thrust::counting_iterator<I>(0), n, out.begin(),
+                    pred, count.data());
+}
 }  // namespace detail
 
 /// The number of elements with pred(x) true. Blocks until it is known.

@@ -10,6 +10,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/copy.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/fused.hpp>
 #include <disc/core/sort.hpp>
@@ -144,57 +145,83 @@ mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, const patch_l
   return compute_coverage(policy, unchecked, layout, masks);
 }
 
+namespace detail {
+
+/// compute_coverage up to its one read: the (mask, patch) counters and their nonzero keys, whose
+/// number stays in device memory (`entries`, one value) until finish_coverage.
+template <memory_space M>
+struct pending_coverage {
+  mask_coverage<M> out;
+  patch_layout layout;
+  buffer<std::uint32_t, M> counts, keys, starts;
+  buffer<std::int64_t, M> entries;
+};
+
+template <execution_policy P>
+pending_coverage<memory_space_t<P>> coverage_unread(const P& policy, const patch_layout& layout,
+                                                    const mask_set& masks) {
+  constexpr const char* where = "disc::mask_coverage";
+  using M = memory_space_t<P>;
+  require_layout_match(layout, masks, where);
+  validate_masks(policy, masks, where, /*scan_labels=*/false);
+  const std::size_t patches = layout.patch_count();
+  const std::size_t slots = patches * masks.count;
+  require(slots < std::numeric_limits<std::uint32_t>::max(), where,
+          "masks x patches must be < 2^32");
+  pending_coverage<M> pc{{},
+                         layout,
+                         buffer<std::uint32_t, M>(policy, slots),
+                         buffer<std::uint32_t, M>(policy, slots),
+                         buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1),
+                         buffer<std::int64_t, M>(policy, 1)};
+  pc.out.count = masks.count;
+  pc.out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1);
+  // offsets[k] = the first entry whose key is >= k * patches: the searches' queries.
+  for_each_indices(policy, fill_loop(pc.counts, std::uint32_t{0}),
+                   sequence_loop(pc.starts, std::uint32_t{0}, static_cast<std::uint32_t>(patches)));
+  const std::size_t hw = masks.pixel_count();
+  if (!masks.labels.empty() && slots > 0)
+    for_each_index(policy, hw,
+                   count_labelled_pixel{masks.labels, pc.counts.view(), patches, layout});
+  if (!masks.binary.empty() && slots > 0) {
+    for_each_index(
+        policy, masks.binary.size(),
+        count_binary_pixel{masks.labels, masks.binary, pc.counts.view(), hw, patches, layout});
+  }
+  select_indices_into(policy, slots, pc.keys, is_nonzero_at<std::uint32_t>{pc.counts.view()},
+                      pc.entries.view());
+  return pc;
+}
+
+/// The coverage from its pending counters and their number of nonzero keys, read back.
+template <execution_policy P>
+mask_coverage<memory_space_t<P>> finish_coverage(const P& policy,
+                                                 pending_coverage<memory_space_t<P>>& pc,
+                                                 std::size_t entries) {
+  using M = memory_space_t<P>;
+  mask_coverage<M> out = std::move(pc.out);
+  out.entries = entries;
+  auto kv = pc.keys.view().first(entries);
+  lower_bound(policy, kv, pc.starts, out.offsets);
+  out.patch = buffer<std::uint32_t, M>(policy, entries);
+  out.pixels = buffer<std::uint32_t, M>(policy, entries);
+  out.coverage = buffer<float, M>(policy, entries);
+  for_each_index(policy, entries,
+                 write_coverage_entry{kv, pc.counts.view(), out.patch.view(), out.pixels.view(),
+                                      out.coverage.view(), pc.layout.patch_count(), pc.layout});
+  return out;
+}
+
+}  // namespace detail
+
 /// compute_coverage without the scan of the labels' range (see disc::unchecked_t).
 template <execution_policy P>
 mask_coverage<memory_space_t<P>> compute_coverage(const P& policy, unchecked_t,
                                                   const patch_layout& layout,
                                                   const mask_set& masks) {
-  constexpr const char* where = "disc::mask_coverage";
-  using M = memory_space_t<P>;
-  detail::require_layout_match(layout, masks, where);
-  detail::validate_masks(policy, masks, where, /*scan_labels=*/false);
-  const std::size_t patches = layout.patch_count();
-  const std::size_t slots = patches * masks.count;
-  require(slots < std::numeric_limits<std::uint32_t>::max(), where,
-          "masks x patches must be < 2^32");
-
-  mask_coverage<M> out;
-  out.count = masks.count;
-  out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1);
-  if (slots == 0) {
-    fill(policy, out.offsets, std::uint32_t{0});
-    return out;
-  }
-
-  buffer<std::uint32_t, M> counts(policy, slots);
-  // offsets[k] = the first entry whose key is >= k * patches: the searches' queries.
-  buffer<std::uint32_t, M> starts(policy, std::size_t{masks.count} + 1);
-  for_each_indices(policy, fill_loop(counts, std::uint32_t{0}),
-                   sequence_loop(starts, std::uint32_t{0}, static_cast<std::uint32_t>(patches)));
-  const auto labels = masks.labels;
-  const auto binary = masks.binary;
-  const std::size_t hw = masks.pixel_count();
-  if (!labels.empty())
-    for_each_index(policy, hw,
-                   detail::count_labelled_pixel{labels, counts.view(), patches, layout});
-  if (!binary.empty()) {
-    for_each_index(policy, binary.size(),
-                   detail::count_binary_pixel{labels, binary, counts.view(), hw, patches, layout});
-  }
-
-  buffer<std::uint32_t, M> keys(policy, slots);
-  out.entries = select_indices(policy, slots, keys, is_nonzero_at<std::uint32_t>{counts.view()});
-  auto kv = keys.view().first(out.entries);
-  lower_bound(policy, kv, starts, out.offsets);
-
-  out.patch = buffer<std::uint32_t, M>(policy, out.entries);
-  out.pixels = buffer<std::uint32_t, M>(policy, out.entries);
-  out.coverage = buffer<float, M>(policy, out.entries);
-  for_each_index(
-      policy, out.entries,
-      detail::write_coverage_entry{kv, counts.view(), out.patch.view(), out.pixels.view(),
-                                   out.coverage.view(), patches, layout});
-  return out;
+  auto pc = detail::coverage_unread(policy, layout, masks);
+  const auto [entries] = read_each(policy, pc.entries.view());
+  return detail::finish_coverage(policy, pc, static_cast<std::size_t>(entries));
 }
 
 }  // namespace disc

@@ -107,6 +107,14 @@ void select_range_known(const host& policy, std::string_view where, It first, st
   static_cast<void>(select_range(policy, where, first, n, out, pred));
 }
 
+/// select_range with the count written to count[0] (memory of the policy) instead of returned:
+/// on CUDA it stays on the device and the host does not wait.
+template <class It, class Out, class Pred>
+void select_range_into(const host& policy, std::string_view where, It first, std::size_t n, Out out,
+                       Pred pred, std::int64_t* count) {
+  *count = static_cast<std::int64_t>(select_range(policy, where, first, n, out, pred));
+}
+
 /// Writes, in order, first[i] for the i in [0, n) with pred(flags[i]) to `out`; returns how
 /// many.
 template <class It, class Flags, class Out, class Pred>
@@ -155,6 +163,16 @@ void select_range_known(const cuda& policy, std::string_view where, It first, st
           [&](void* temp, std::size_t& bytes, unsigned char* head) {
             return cub::DeviceSelect::If(temp, bytes, first, out,
                                          reinterpret_cast<std::int64_t*>(head),
+                                         static_cast<std::int64_t>(n), pred, policy.stream());
+          });
+}
+
+template <class It, class Out, class Pred>
+void select_range_into(const cuda& policy, std::string_view where, It first, std::size_t n, Out out,
+                       Pred pred, std::int64_t* count) {
+  cub_run(policy, where, "cub::DeviceSelect::If", 0,
+          [&](void* temp, std::size_t& bytes, unsigned char*) {
+            return cub::DeviceSelect::If(temp, bytes, first, out, count,
                                          static_cast<std::int64_t>(n), pred, policy.stream());
           });
 }

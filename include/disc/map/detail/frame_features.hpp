@@ -240,10 +240,17 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
                     static_cast<std::uint32_t>(f.masks.width)};
   // validate_frame checked the grids' values and the front end the labels; the geometry comes
   // from the front end's voxels. The stages' own scans would repeat that (see unchecked_t).
-  const auto dino = pool_masks(policy, unchecked, f.dino, ms);
+  // Both grids' coverage counts come back in one read.
+  auto dino_pending = coverage_unread(policy, f.dino.layout(), ms);
+  auto clip_pending = coverage_unread(policy, f.clip.layout(), ms);
+  const auto [dino_entries, clip_entries] =
+      read_each(policy, dino_pending.entries.view(), clip_pending.entries.view());
+  const auto dino_cov =
+      finish_coverage(policy, dino_pending, static_cast<std::size_t>(dino_entries));
+  const auto cov = finish_coverage(policy, clip_pending, static_cast<std::size_t>(clip_entries));
+  const auto dino = pool_masks(policy, unchecked, f.dino, dino_cov);
   buffer<float, M> d(policy, f.clip.patch_count());
   distinctiveness(policy, unchecked, f.clip, d);
-  const auto cov = compute_coverage(policy, unchecked, f.clip.layout(), ms);
   const auto clip = pool_masks(policy, unchecked, f.clip, cov, d.view());
   const auto offsets = mask_voxel_offsets(policy, fe, f.masks.count);
   const std::size_t v = fe.voxels.size();

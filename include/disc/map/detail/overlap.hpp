@@ -13,6 +13,7 @@
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
+#include <tuple>
 
 namespace disc::detail {
 
@@ -91,10 +92,13 @@ void node_items(const P& policy, const node_voxels& nv, buffer<std::uint64_t, M>
   sort_by_key(policy, keys, owners);  // stable: owners ascending within a voxel
 }
 
-/// The owner pairs of run r (from run_start[r] to run_start[r + 1]): len(len-1)/2.
+/// The owner pairs of run r (from run_start[r] to run_start[r + 1]): len(len-1)/2, for the runs
+/// below firsts[0].groups (counted on the device), 0 past them.
 struct owner_pair_count {
   view<std::uint32_t> run_start;
+  view<const first_counts> firsts;
   DISC_HD std::uint32_t operator()(std::size_t r) const {
+    if (r >= firsts[0].groups) return 0;
     const std::uint32_t len = run_start[r + 1] - run_start[r];
     return len * (len - 1) / 2;
   }
@@ -161,23 +165,23 @@ struct write_code_run {
 
 /// Every pair of nodes sharing a voxel, with the number of voxels shared, from (voxel, node)
 /// items sorted by voxel with owners ascending (an item may repeat); owners are below `nodes`.
-/// Three waits for the device: the distinct items and voxels (one scan), the owner pairs, and
-/// the distinct pairs.
+/// Two waits for the device: the owner pairs (the distinct items and voxels stay on the device,
+/// the buffers sized for every item), and the distinct pairs.
 template <class P, class M = memory_space_t<P>>
 node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& keys,
                                const buffer<std::uint32_t, M>& owners, std::uint32_t nodes) {
   const std::size_t items = keys.size();
   buffer<first_counts, M> at(policy, items + 1);
   count_firsts(policy, item_order{keys.view(), owners.view()}, items, at.view());
-  const auto [firsts] = read_each(policy, at.view().subview(items, 1));
-  const std::size_t runs = firsts.groups;
-  buffer<std::uint32_t, M> unique_owners(policy, firsts.items), run_start(policy, runs + 1);
+  buffer<std::uint32_t, M> unique_owners(policy, items), run_start(policy, items + 1);
   for_each_index(
       policy, items + 1,
       scatter_item_firsts{owners.view(), at.view(), unique_owners.view(), run_start.view()});
   auto rs = run_start.view();
-  buffer<std::uint32_t, M> pair_offsets(policy, runs + 1);
-  const std::size_t total = range_offsets(policy, runs, owner_pair_count{rs}, pair_offsets.view());
+  buffer<std::uint32_t, M> pair_offsets(policy, items + 1);
+  range_offsets_known(policy, items, owner_pair_count{rs, at.view().subview(items, 1)},
+                      pair_offsets.view());
+  const std::size_t total = std::get<0>(read_each(policy, pair_offsets.view().subview(items, 1)));
   buffer<std::uint64_t, M> codes(policy, total);
   for_each_range_element(policy, pair_offsets.view(), total,
                          owner_pair_of{rs, unique_owners.view(), codes.view()});

@@ -1,6 +1,7 @@
 // The bulk primitives against the std algorithms, on adversarial sizes, for every policy.
 #include "../support/test_support.hpp"
 
+#include <disc/core/detail/runs.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 
 #include <algorithm>
@@ -328,6 +329,30 @@ TEMPLATE_TEST_CASE("reduce_by_key, unique and unique_by_key match serial code", 
     for (std::size_t i = 0; i < runs; ++i)
       REQUIRE(got_k[i] / 2 == want_hk[i] / 2);
     REQUIRE(std::vector<std::int32_t>(got_v.begin(), got_v.begin() + runs) == want_hv);
+  }
+}
+
+TEMPLATE_TEST_CASE("unique_sorted and run_offsets find the runs of sorted data", "[core]",
+                   DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  for (std::size_t n : adversarial_sizes()) {
+    CAPTURE(n);
+    auto host = random_integers<std::uint32_t>(n, 3 * n + 1, 0, 1 + std::uint32_t(n / 4));
+    std::sort(host.begin(), host.end());  // few distinct values: long runs
+    const disc::buffer<std::uint32_t, M> data = disc::to_buffer(policy, host);
+    std::vector<std::uint32_t> want = host, starts;
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    REQUIRE(disc::to_host(policy, disc::detail::unique_sorted(policy, data)) == want);
+    for (std::size_t i = 0; i < n; ++i)
+      if (i == 0 || host[i] != host[i - 1]) starts.push_back(std::uint32_t(i));
+    starts.push_back(std::uint32_t(n));
+    disc::buffer<std::uint32_t, M> got(policy, n + 1);
+    const std::size_t runs = disc::detail::run_offsets(
+        policy, n, disc::is_run_head<std::uint32_t>{data.view()}, got.view());
+    REQUIRE(runs + 1 == starts.size());
+    const auto h = disc::to_host(policy, got);
+    REQUIRE(std::vector<std::uint32_t>(h.begin(), h.begin() + std::ptrdiff_t(runs + 1)) == starts);
   }
 }
 

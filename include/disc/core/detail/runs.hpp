@@ -5,6 +5,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/functional.hpp>
 #include <disc/core/numeric.hpp>
 
 #include <cstddef>
@@ -20,6 +21,17 @@ std::size_t run_offsets(const P& policy, std::size_t n, Head head, view<std::uin
   const std::size_t runs = select_indices(policy, n, starts.first(n), head);
   fill(policy, starts.subview(runs, 1), static_cast<std::uint32_t>(n));
   return runs;
+}
+
+/// The distinct values of sorted `data`, ascending, in a new buffer: one compaction of the runs'
+/// first elements and one wait for the device (Thrust's unique waits twice on CUDA).
+template <class P, class T, class M>
+buffer<T, M> unique_sorted(const P& policy, const buffer<T, M>& data) {
+  buffer<std::uint32_t, M> first(policy, data.size());
+  const std::size_t u = select_indices(policy, data.size(), first, is_run_head<T>{data.view()});
+  buffer<T, M> out(policy, u);
+  gather(policy, first.view().first(u), data, out);
+  return out;
 }
 
 /// Distinct items and distinct groups among a prefix of elements sorted by (group, item).

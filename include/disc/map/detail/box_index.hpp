@@ -91,7 +91,7 @@ buffer<std::uint32_t, M> indexable_union(const P& policy, view<const instance_re
   for_each_indices(policy, copy_loop(a.view(), all.view().first(a.size())),
                    copy_loop(b, all.view().subview(a.size(), b.size())));
   sort_bits(policy, all.view(), key_bits_for(rec.size()));
-  all.resize(policy, unique(policy, all));
+  all = unique_sorted(policy, all);
   buffer<std::uint32_t, M> out(policy, all.size());
   const std::size_t n = copy_if(policy, all, out, is_indexable{rec});
   out.resize(policy, n);
@@ -205,7 +205,7 @@ class box_index {
     for_each_indices(policy, copy_loop(pending_.view(), next.view().first(pending_.size())),
                      copy_loop(ids, next.view().subview(pending_.size(), ids.size())));
     sort_bits(policy, next.view(), key_bits_for(rec.size()));
-    next.resize(policy, unique(policy, next));
+    next = unique_sorted(policy, next);
     if (next.size() > base)
       cascade(policy, rec, std::move(next));
     else

@@ -127,6 +127,7 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
   std::mt19937_64 rng(2026);
   std::size_t clipped = 0;  // instance items over all rounds: the test must exercise the clip
   std::size_t repeats = 0;  // repeated items over all rounds: overlap_pairs must meet them
+  std::size_t framed = 0;   // rounds named by frame code
   for (int round = 0; round < 40; ++round) {
     const int n_inst = round == 0 ? 0 : static_cast<int>(rng() % 12) + 1;
     const int n_seg = round == 1 ? 0 : static_cast<int>(rng() % 8) + 1;
@@ -158,12 +159,22 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
     disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> keys;
     disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> owners;
     const std::size_t seg_total = sc.seg_keys.size();
-    disc::detail::region_items(policy, rp, d.nodes(), seg_total, keys, owners);
+    // Odd rounds name voxels by key, even ones by frame code over the segments' voxel bounds
+    // (as the mapper does with the frame's), which every item lies in.
+    disc::vec3<std::int32_t> lo{1, 1, 1}, hi{0, 0, 0};
+    for (std::size_t i = 0; i < sc.seg_keys.size(); ++i) {
+      lo = i == 0 ? sc.seg_keys[i].coordinates() : disc::min(lo, sc.seg_keys[i].coordinates());
+      hi = i == 0 ? sc.seg_keys[i].coordinates() : disc::max(hi, sc.seg_keys[i].coordinates());
+    }
+    const auto coder =
+        round % 2 == 0 ? disc::detail::region_coder::of(lo, hi) : disc::detail::region_coder{};
+    framed += coder.framed;
+    disc::detail::region_items(policy, rp, d.nodes(), seg_total, coder, keys, owners);
     const auto hk = disc::to_host(policy, keys);
     const auto ho = disc::to_host(policy, owners);
     std::vector<std::pair<std::uint64_t, std::uint32_t>> got;
     for (std::size_t j = 0; j < hk.size(); ++j)
-      got.emplace_back(hk[j], ho[j]);
+      got.emplace_back(coder.framed ? coder.code.decode(std::uint32_t(hk[j])).bits : hk[j], ho[j]);
     CAPTURE(round, n_inst, n_seg, pairs.size());
     // Sorted by (voxel, node); an instance voxel inside two of its pairs' boxes may repeat.
     REQUIRE(std::is_sorted(got.begin(), got.end()));
@@ -175,6 +186,7 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
   }
   REQUIRE(clipped > 500);
   REQUIRE(repeats > 0);
+  REQUIRE(framed > 10);
 }
 
 TEMPLATE_TEST_CASE("overlap pairs count the voxels every two nodes share", "[map][region]",

@@ -51,6 +51,9 @@ struct frontend_result {
   segment_points<M> points;        ///< per segment: back-projected points
   segment_voxels<M> voxels;        ///< per segment: the voxels of its largest cluster
   std::size_t noise_voxels = 0;    ///< voxels outside their segment's kept cluster
+  /// Bounds of the frame's voxel coordinates (its points' voxels; every segment voxel lies in
+  /// them), empty (hi < lo) without points.
+  vec3<std::int32_t> voxel_lo{0, 0, 0}, voxel_hi{-1, -1, -1};
 
   /// Segments left without voxels, counted when asked (a read back; the mapper never asks).
   template <policy_for<M> P>
@@ -285,6 +288,10 @@ frontend_result<memory_space_t<P>> run_frontend(const P& policy, const pinhole_c
                            + std::to_string(c.voxels.first_out_of_range % camera.pixel_count())
                            + " lies outside the voxel key range (coordinates / voxel size beyond "
                              "[-2^20, 2^20 - 1])");
+  }
+  if (c.voxels.ok > 0) {
+    r.voxel_lo = c.voxels.lo;
+    r.voxel_hi = c.voxels.hi;
   }
   const detail::segment_element el{masks, r.filtered.segment_of_mask.view(), r.filtered.kept.view(),
                                    config.stride};

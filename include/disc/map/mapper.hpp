@@ -75,7 +75,8 @@ class mapper {
     buffer<std::uint32_t, memory_space> owners;
     const detail::region_pairs rp{pairs.view(), seg.boxes.view(), map_.records(), map_.heap(),
                                   map_.voxel_size()};
-    detail::region_items(policy_, rp, nv, seg.voxels, keys, owners);
+    detail::region_items(policy_, rp, nv, seg.voxels,
+                         detail::region_coder::of(fe.voxel_lo, fe.voxel_hi), keys, owners);
     const auto ov = detail::overlap_pairs(policy_, keys, owners, nv.nodes());
     st.overlapping_pairs = ov.size;
     const detail::node_descriptors nd{active.view(), map_.dino().features(), feats.dino.view(),

@@ -205,7 +205,7 @@ instance_adjacency<M> edges_of(const P& policy, const instance_map<M>& map,
       transform_reduce(policy, alive.size(), dilated_entry_count{rec, av}, std::size_t{0}, plus{});
   buffer<std::uint64_t, M> keys;
   buffer<std::uint32_t, M> tags;
-  region_voxels(policy, rp, own, 0, keys, tags);
+  region_voxels(policy, rp, region_coder{}, own, 0, keys, tags);  // by key: compared with keys
   dilated_entries(policy, rec, map.heap(), av, keys, tags, 0);
   sort_entries(policy, keys, tags);
   return count_edges(policy, keys, tags, edge_scope{av, false});

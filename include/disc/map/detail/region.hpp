@@ -10,9 +10,11 @@
 
 #include <disc/core.hpp>
 #include <disc/core/detail/csr.hpp>
+#include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/detail/sorted_search.hpp>
 #include <disc/map/detail/overlap.hpp>
 #include <disc/map/instance_map.hpp>
+#include <disc/voxel/detail/voxelize_impl.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -113,6 +115,29 @@ struct write_slab_run {
   }
 };
 
+/// How region items name their voxels: by frame code when the frame's voxel bounds fit 32 bits
+/// (every item lies in them: segment voxels are the frame's, and an instance voxel is inside a
+/// segment's box), so their sort takes about half the radix passes; else by key. Both order
+/// voxels alike (x, then y, then z), and equal names mean equal voxels.
+struct region_coder {
+  bool framed = false;
+  frame_key_code code{};
+  int bits = 64;  ///< radix bits of every name
+
+  /// The coder for frame voxel bounds [lo, hi] (empty when hi < lo).
+  static region_coder of(vec3<std::int32_t> lo, vec3<std::int32_t> hi) {
+    region_coder c;
+    if (!frame_key_code::fits(lo, hi)) return c;
+    c.framed = true;
+    c.code = {lo, std::uint32_t(hi.y - lo.y + 1), std::uint32_t(hi.z - lo.z + 1)};
+    c.bits = key_bits_for(std::uint64_t(hi.x - lo.x + 1) * c.code.ny * c.code.nz - 1);
+    return c;
+  }
+  [[nodiscard]] DISC_HD std::uint64_t name(voxel_key k) const {
+    return framed ? std::uint64_t{code.encode(k)} : k.bits;
+  }
+};
+
 /// Voxel k of slab t's run, and whether it lies in the slab's z range.
 struct slab_voxel {
   view<const slab_run> runs;
@@ -134,21 +159,23 @@ struct flag_slab_voxel {
   }
 };
 
-/// Writes candidate c, when inside, as (key, instance) at its rank pos[c] among those inside.
+/// Writes candidate c, when inside, as (voxel name, instance) at its rank pos[c] among those
+/// inside.
 struct write_slab_voxel {
   slab_voxel sv;
+  region_coder coder;
   view<const std::uint32_t> pos;
   view<std::uint64_t> keys;
   view<std::uint32_t> owners;
   DISC_HD void operator()(std::uint32_t t, std::uint32_t k, std::size_t c) const {
     voxel_key key;
     if (!sv.inside(t, k, key)) return;
-    keys[pos[c]] = key.bits;
+    keys[pos[c]] = coder.name(key);
     owners[pos[c]] = sv.runs[t].id;
   }
 };
 
-/// The pairs' instance voxels inside their paired boxes as (voxel, instance id), unsorted and
+/// The pairs' instance voxels inside their paired boxes as (voxel name, instance id), unsorted and
 /// possibly repeated (a voxel inside two boxes of the same instance), written after `reserve`
 /// free leading entries that the caller fills. Ordered by pair, slab, then heap position.
 /// One thread per candidate voxel (every voxel of a slab's run), not per slab: slab runs range
@@ -156,8 +183,8 @@ struct write_slab_voxel {
 /// ones and writes 32 scattered streams per warp (4x the time of the same loop that only counts,
 /// on an H100).
 template <class P, class M = memory_space_t<P>>
-void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
-                   std::size_t trailing, buffer<std::uint64_t, M>& keys,
+void region_voxels(const P& policy, const region_pairs& rp, const region_coder& coder,
+                   std::size_t reserve, std::size_t trailing, buffer<std::uint64_t, M>& keys,
                    buffer<std::uint32_t, M>& owners) {
   buffer<std::uint32_t, M> slab_offsets(policy, rp.pairs.size() + 1);
   const std::size_t slabs =
@@ -176,9 +203,10 @@ void region_voxels(const P& policy, const region_pairs& rp, std::size_t reserve,
   const std::size_t inside = to_host(policy, pos.view().subview(candidates, 1))[0];
   keys = buffer<std::uint64_t, M>(policy, reserve + inside + trailing);
   owners = buffer<std::uint32_t, M>(policy, reserve + inside + trailing);
-  for_each_range_element(policy, co.view(), candidates,
-                         write_slab_voxel{sv, pos.view(), keys.view().subview(reserve, inside),
-                                          owners.view().subview(reserve, inside)});
+  for_each_range_element(
+      policy, co.view(), candidates,
+      write_slab_voxel{sv, coder, pos.view(), keys.view().subview(reserve, inside),
+                       owners.view().subview(reserve, inside)});
 }
 
 /// The voxels of segment s (segment node nv.active.size() + s).
@@ -197,36 +225,42 @@ struct instance_to_node {
 /// Item inside + t: voxel k of segment node a + s.
 struct segment_item {
   node_voxels nv;
+  region_coder coder;
   std::uint32_t a;
   std::size_t inside;
   view<std::uint64_t> keys;
   view<std::uint32_t> owners;
   DISC_HD void operator()(std::uint32_t s, std::uint32_t k, std::size_t t) const {
-    keys[inside + t] = nv.at(a + s, k).bits;
+    keys[inside + t] = coder.name(nv.at(a + s, k));
     owners[inside + t] = a + s;
   }
 };
 
 /// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
 /// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels
-/// (seg_total of them), sorted by voxel with owners ascending. An instance voxel inside two of
+/// (seg_total of them), named by `coder`, sorted by voxel with owners ascending. An instance
+/// voxel inside two of
 /// its pairs' boxes repeats: overlap_pairs counts it once, in the scan that finds the voxels'
 /// runs, so no compaction (and no wait) is spent on it here.
 template <class P, class M = memory_space_t<P>>
 void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv,
-                  std::size_t seg_total, buffer<std::uint64_t, M>& keys,
+                  std::size_t seg_total, const region_coder& coder, buffer<std::uint64_t, M>& keys,
                   buffer<std::uint32_t, M>& owners) {
   const auto a = static_cast<std::uint32_t>(nv.active.size());
   buffer<std::uint32_t, M> seg_offsets(policy, nv.seg_begin.size() + 1);
   range_offsets_known(policy, nv.seg_begin.size(), segment_node_size{nv}, seg_offsets.view());
-  region_voxels(policy, rp, 0, seg_total, keys, owners);
+  region_voxels(policy, rp, coder, 0, seg_total, keys, owners);
   const std::size_t inside = keys.size() - seg_total;
   auto kv = keys.view();
   auto ov = owners.view();
   for_each_index(policy, inside, instance_to_node{nv.active, ov});
   for_each_range_element(policy, seg_offsets.view(), seg_total,
-                         segment_item{nv, a, inside, kv, ov});
-  sort_by_key(policy, keys, owners);  // stable: owners stay ascending within a voxel
+                         segment_item{nv, coder, a, inside, kv, ov});
+  // stable: owners stay ascending within a voxel
+  if (coder.framed)
+    sort_by_key_bits(policy, kv, ov, coder.bits);
+  else
+    sort_by_key(policy, keys, owners);
 }
 
 }  // namespace disc::detail

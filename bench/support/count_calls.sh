@@ -71,8 +71,8 @@ patch(inc + "core/detail/value_calls.hpp", [
      "  const bool was_on = std::exchange(call_counter::on, false);\n"
      "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
      "  *result = reduce_range("),
-    ("                       Out out, Pred pred, std::int64_t* count) {\n  *count = ",
-     "                       Out out, Pred pred, std::int64_t* count) {\n"
+    ("                       Pred pred, std::int64_t* count) {\n  *count = ",
+     "                       Pred pred, std::int64_t* count) {\n"
      "  call_counter::add(\"select_indices_into\", false);\n"
      "  const bool was_on = std::exchange(call_counter::on, false);\n"
      "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"

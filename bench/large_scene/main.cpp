@@ -17,6 +17,10 @@
 #include "large_scene/options.hpp"
 #include "large_scene/stats.hpp"
 
+#ifdef __CUDACC__
+#include <cuda_profiler_api.h>
+#endif
+
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -34,6 +38,16 @@ inline std::size_t pose_of(std::size_t f, std::size_t step, std::size_t poses) {
   if (poses <= 1) return 0;
   const std::size_t period = 2 * (poses - 1), k = f * step % period;
   return k < poses ? k : period - k;
+}
+
+/// Starts or stops the profiler's capture (ncu --profile-from-start off) in CUDA builds.
+inline void profile(bool on) {
+#ifdef __CUDACC__
+  disc::check_cuda(on ? cudaProfilerStart() : cudaProfilerStop(), "disc_large_scene",
+                   on ? "cudaProfilerStart" : "cudaProfilerStop");
+#else
+  (void)on;
+#endif
 }
 
 /// One frame's simulated inputs, rendered and inferred into reused buffers.
@@ -111,8 +125,10 @@ std::vector<frame_row> map_frames(const P& policy, const options& o, frame_sourc
       row.sim_ms = ms_since(t);
       t = clock_type::now();
       const double cpu = process_cpu_ms();
+      if (cuda && f == o.profile_from && o.profile_from < o.profile_to) profile(true);
       const disc::frame_stats st = mapper.integrate(in);
       policy.synchronize();
+      if (cuda && f + 1 == o.profile_to && o.profile_from < o.profile_to) profile(false);
       row.integrate_ms = ms_since(t);
       row.integrate_cpu_ms = process_cpu_ms() - cpu;
       return st;

@@ -16,6 +16,7 @@ constexpr const char* usage =
     "                        [--objects K] [--seed S] [--stride S] [--noise on|off]\n"
     "                        [--pose-step K] [--sample-every N] [--width W --height H]\n"
     "                        [--coverage-stride S] [--csv FILE] [--set NAME=VALUE]...\n"
+    "                        [--profile-frames A:B]\n"
     "Maps N frames of a synthetic building's exploration trajectory with disc::mapper and\n"
     "records, per frame, the integrate time (simulation excluded), the instance and voxel counts\n"
     "and (every --sample-every frames) host RSS and device memory in use, to --csv FILE.\n"
@@ -24,11 +25,15 @@ constexpr const char* usage =
     "larger than it), memory every frame, 640 x 480, no coverage analysis (--coverage-stride S:\n"
     "ray-cast coverage of every mapped pose at every S-th pixel after the run; the summary\n"
     "prints coverage=-1 without it). --set overrides one disc::mapper_config setting, as in\n"
-    "disc_demo (e.g. --set time_stages=0: no per-stage clock, whose laps wait for the device).\n";
+    "disc_demo (e.g. --set time_stages=0: no per-stage clock, whose laps wait for the device).\n"
+    "--profile-frames A:B brackets the integrates of frames [A, B) with cudaProfilerStart/Stop, "
+    "for\n"
+    "ncu --profile-from-start off (CUDA builds; ignored on the host).\n";
 
 struct options {
   std::string backend = DISC_HAS_CUDA ? "cuda" : "host", csv;
   std::size_t frames = 4000, pose_step = 1, sample_every = 1;
+  std::size_t profile_from = 0, profile_to = 0;  ///< --profile-frames A:B; empty when equal
   std::uint32_t floors = 3, rooms = 14, objects = 50;
   std::uint64_t seed = 1;
   int stride = 1, width = 640, height = 480, coverage_stride = 0;
@@ -42,10 +47,21 @@ inline bool parse_on_off(std::string_view v, std::string_view flag) {
   return v == "on";
 }
 
+inline void parse_range(std::string_view v, std::string_view flag, std::size_t& from,
+                        std::size_t& to) {
+  const auto colon = v.find(':');
+  if (colon == std::string_view::npos)
+    throw disc_examples::usage_error{std::string(flag) + " is A:B"};
+  from = disc_examples::parse<std::size_t>(v.substr(0, colon), flag);
+  to = disc_examples::parse<std::size_t>(v.substr(colon + 1), flag);
+}
+
 inline void check(const options& o) {
   using disc_examples::usage_error;
   if (o.backend != "host" && o.backend != "cuda") throw usage_error{"--backend is host or cuda"};
   if (o.frames == 0) throw usage_error{"--frames must be at least 1"};
+  if (o.profile_from > o.profile_to || o.profile_to > o.frames)
+    throw usage_error{"--profile-frames A:B needs A <= B <= --frames"};
   if (o.pose_step == 0) throw usage_error{"--pose-step must be at least 1"};
   if (o.sample_every == 0) throw usage_error{"--sample-every must be at least 1"};
   if (o.stride < 1 || o.stride > 16) throw usage_error{"--stride must be in [1, 16]"};
@@ -96,6 +112,8 @@ inline options parse_args(int argc, char** argv) {
       o.height = parse<int>(value(), arg);
     else if (arg == "--noise")
       o.noise = parse_on_off(value(), arg);
+    else if (arg == "--profile-frames")
+      parse_range(value(), arg, o.profile_from, o.profile_to);
     else if (arg == "--set")
       o.settings.emplace_back(value());
     else

@@ -58,9 +58,11 @@ class mapper {
     st.masks = frame.masks.count;
     st.segments_kept = fe.filtered.kept_count;
     st.time.frontend_ms = clock.lap();
-    const auto seg = detail::select_segments(policy_, fe, config_.min_segment_voxels);
+    const auto nodes = detail::frame_features(policy_, frame, fe, config_.min_segment_voxels,
+                                              config_.quality, checks);
+    const auto& seg = nodes.segments;
+    const auto& feats = nodes.rows;
     st.segments_used = seg.count;
-    const auto feats = detail::frame_features(policy_, frame, fe, seg, config_.quality, checks);
     st.time.features_ms = clock.lap();
     const auto cand =
         index_.candidates(policy_, map_.records(), seg.boxes.view(), config_.candidate_margin);

@@ -82,12 +82,11 @@ struct voxel_cube_of {
 
 template <class P, class M>
 segment_nodes<M> select_segments(const P& policy, const frontend_result<M>& fe,
-                                 std::uint32_t min_voxels) {
+                                 std::uint32_t min_voxels, const segment_census& c) {
   const std::size_t s = fe.voxels.segment_count;
   auto off = fe.voxels.offsets.view();
   segment_nodes<M> out;
   const has_min_voxels kept{off, min_voxels};
-  const segment_census c = transform_reduce(policy, s, segment_census_of{kept}, segment_census{});
   out.count = c.segments;
   out.voxels = c.voxels;
   const std::size_t n = out.count;
@@ -229,22 +228,36 @@ struct frame_checks {
   }
 };
 
-/// The segment nodes' rows; their check is counted into checks.bad_rows.
+/// The frame's segment nodes and their rows.
+template <memory_space M>
+struct frame_nodes {
+  segment_nodes<M> segments;
+  frame_feature_rows<M> rows;
+};
+
+/// The frame's segment nodes (those with min_voxels voxels) and their rows; the rows' check is
+/// counted into checks.bad_rows. One wait for the device: the segments' census and both grids'
+/// coverage counts come back together.
 template <class P, class M, class T>
-frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
-                                     const frontend_result<M>& fe, const segment_nodes<M>& seg,
-                                     const view_quality_config& qc, frame_checks<M>& checks) {
+frame_nodes<M> frame_features(const P& policy, const frame_input<T>& f,
+                              const frontend_result<M>& fe, std::uint32_t min_voxels,
+                              const view_quality_config& qc, frame_checks<M>& checks) {
   static_assert(sizeof(vec3f) == 3 * sizeof(float), "vec3f is three packed floats");
   const mask_set ms{f.masks.labels, f.masks.binary, f.masks.count,
                     static_cast<std::uint32_t>(f.masks.height),
                     static_cast<std::uint32_t>(f.masks.width)};
   // validate_frame checked the grids' values and the front end the labels; the geometry comes
   // from the front end's voxels. The stages' own scans would repeat that (see unchecked_t).
-  // Both grids' coverage counts come back in one read.
+  buffer<segment_census, M> census(policy, 1);
+  transform_reduce_into(policy, fe.voxels.segment_count,
+                        segment_census_of{has_min_voxels{fe.voxels.offsets.view(), min_voxels}},
+                        segment_census{}, plus{}, census.view());
   auto dino_pending = coverage_unread(policy, f.dino.layout(), ms);
   auto clip_pending = coverage_unread(policy, f.clip.layout(), ms);
-  const auto [dino_entries, clip_entries] =
-      read_each(policy, dino_pending.entries.view(), clip_pending.entries.view());
+  const auto [c, dino_entries, clip_entries] =
+      read_each(policy, census.view(), dino_pending.entries.view(), clip_pending.entries.view());
+  frame_nodes<M> out{select_segments(policy, fe, min_voxels, c), {}};
+  const segment_nodes<M>& seg = out.segments;
   const auto dino_cov =
       finish_coverage(policy, dino_pending, static_cast<std::size_t>(dino_entries));
   const auto cov = finish_coverage(policy, clip_pending, static_cast<std::size_t>(clip_entries));
@@ -259,13 +272,14 @@ frame_feature_rows<M> frame_features(const P& policy, const frame_input<T>& f,
       view<const float>(reinterpret_cast<const float*>(fe.voxels.view_dirs.data()), 3 * v),
       view<const float>(reinterpret_cast<const float*>(fe.voxels.normals.data()), 3 * v)};
   const auto q = detail::view_quality_with(policy, f.clip, clip, geo, qc, checks.global_sq.view());
-  frame_feature_rows<M> out;
-  out.dino = node_rows(policy, dino, seg.mask.view());
-  out.clip = node_rows(policy, clip, seg.mask.view());
-  out.quality = buffer<float, M>(policy, seg.count);
-  for_each_index(policy, seg.count, segment_quality{out.quality.view(), q.view(), seg.mask.view()});
-  segment_colours(policy, f.masks, f.colour, seg.mask.view(), out.colour, out.colour_weight);
-  count_bad_rows(policy, out, checks.bad_rows.view());
+  frame_feature_rows<M>& rows = out.rows;
+  rows.dino = node_rows(policy, dino, seg.mask.view());
+  rows.clip = node_rows(policy, clip, seg.mask.view());
+  rows.quality = buffer<float, M>(policy, seg.count);
+  for_each_index(policy, seg.count,
+                 segment_quality{rows.quality.view(), q.view(), seg.mask.view()});
+  segment_colours(policy, f.masks, f.colour, seg.mask.view(), rows.colour, rows.colour_weight);
+  count_bad_rows(policy, rows, checks.bad_rows.view());
   return out;
 }
 

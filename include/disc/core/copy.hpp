@@ -46,16 +46,11 @@ std::vector<std::remove_const_t<element_t<Src>>> to_host(const P& policy, Src&& 
   using T = std::remove_const_t<element_t<Src>>;
   std::vector<T> out(src.size());
 #if DISC_HAS_CUDA
-  // A small read (a count, a few flags) goes through page-locked staging: one DMA, about 2 us
-  // less than a copy into pageable memory (bench/core/read_back.cpp).
+  // A small read (a count, a few flags) goes through page-locked staging.
   if constexpr (is_cuda_policy_v<P> && std::is_trivially_copyable_v<T>) {
     if (!src.empty() && src.size_bytes() <= detail::staging_block::capacity) {
-      unsigned char* stage = detail::staging_block::get();
-      check_cuda(
-          cudaMemcpyAsync(stage, src.data(), src.size_bytes(), cudaMemcpyDefault, policy.stream()),
-          "disc::to_host", "cudaMemcpyAsync");
-      policy.synchronize();
-      std::memcpy(out.data(), stage, src.size_bytes());
+      detail::read_staged(policy.stream(), src.data(), src.size_bytes(), out.data(),
+                          "disc::to_host");
       return out;
     }
   }

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -88,10 +89,13 @@ segment_voxels<memory_space_t<P>> voxelize_counted(const P& policy, view<const v
   return out;
 }
 
-/// Throws unless the census found no point outside the voxel key range (`what` names the index).
-inline void require_in_key_range(const point_census& c, const char* where, const char* what) {
+/// Throws unless the census found no point outside the voxel key range; the error names the
+/// first as `what` and its index, mapped through `name` (the front end names a pixel).
+template <class Name = std::identity>
+void require_in_key_range(const point_census& c, const char* where, const char* what,
+                          Name name = {}) {
   if (c.first_out_of_range == ~std::uint64_t(0)) return;
-  throw error(where, std::string(what) + " " + std::to_string(c.first_out_of_range)
+  throw error(where, std::string(what) + " " + std::to_string(name(c.first_out_of_range))
                          + " lies outside the voxel key range (coordinates / voxel size beyond "
                            "[-2^20, 2^20 - 1])");
 }

@@ -283,12 +283,9 @@ frontend_result<memory_space_t<P>> run_frontend(const P& policy, const pinhole_c
   frontend_result<M> r;
   const detail::frame_point_census c =
       detail::filter_and_count(policy, camera, depth, pose, masks, config, r.filtered, where);
-  if (c.voxels.first_out_of_range != ~std::uint64_t(0)) {
-    throw error(where, "the point of pixel "
-                           + std::to_string(c.voxels.first_out_of_range % camera.pixel_count())
-                           + " lies outside the voxel key range (coordinates / voxel size beyond "
-                             "[-2^20, 2^20 - 1])");
-  }
+  // The census names segment elements; a binary stack's are (mask, pixel) pairs.
+  detail::require_in_key_range(c.voxels, where, "the point of pixel",
+                               [&](std::uint64_t e) { return e % camera.pixel_count(); });
   if (c.voxels.ok > 0) {
     r.voxel_lo = c.voxels.lo;
     r.voxel_hi = c.voxels.hi;

@@ -12,6 +12,8 @@
 #include <cuda_runtime.h>
 
 #include <cstddef>
+#include <cstring>
+#include <string_view>
 
 namespace disc::detail {
 
@@ -38,6 +40,18 @@ class staging_block {
 
   unsigned char* data_ = nullptr;
 };
+
+/// Copies `bytes` (at most staging_block::capacity) of device memory `src` to host `dst` through
+/// the calling thread's block: one DMA into page-locked memory and one stream synchronisation,
+/// about 2 us less than a copy into pageable memory (bench/core/read_back.cpp).
+inline void read_staged(cudaStream_t stream, const void* src, std::size_t bytes, void* dst,
+                        std::string_view where) {
+  unsigned char* stage = staging_block::get();
+  check_cuda(cudaMemcpyAsync(stage, src, bytes, cudaMemcpyDefault, stream), where,
+             "cudaMemcpyAsync");
+  check_cuda(cudaStreamSynchronize(stream), where, "cudaStreamSynchronize");
+  std::memcpy(dst, stage, bytes);
+}
 
 }  // namespace disc::detail
 #endif

@@ -14,7 +14,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <string_view>
 
 #if DISC_HAS_CUDA
@@ -60,15 +59,8 @@ R cub_value(const cuda& policy, std::string_view where, std::string_view call, R
       cub_run(policy, where, call, 256, [&](void* temp, std::size_t& bytes, unsigned char* head) {
         return run(temp, bytes, reinterpret_cast<R*>(head));
       });
-  // Through page-locked staging: one DMA, about 2 us less a read than into pageable memory
-  // (bench/core/read_back.cpp).
-  unsigned char* stage = staging_block::get();
-  check_cuda(
-      cudaMemcpyAsync(stage, scratch.data(), sizeof(R), cudaMemcpyDeviceToHost, policy.stream()),
-      where, "cudaMemcpyAsync");
-  check_cuda(cudaStreamSynchronize(policy.stream()), where, "cudaStreamSynchronize");
   R value{};
-  std::memcpy(&value, stage, sizeof(R));
+  read_staged(policy.stream(), scratch.data(), sizeof(R), &value, where);
   return value;
 }
 #endif

@@ -239,9 +239,8 @@ struct segment_item {
 /// The (voxel, node) items of the frame's overlap: every active instance's voxels inside its
 /// paired segments' boxes (node = its rank in nv.active), then every segment node's voxels
 /// (seg_total of them), named by `coder`, sorted by voxel with owners ascending. An instance
-/// voxel inside two of
-/// its pairs' boxes repeats: overlap_pairs counts it once, in the scan that finds the voxels'
-/// runs, so no compaction (and no wait) is spent on it here.
+/// voxel inside two of its pairs' boxes repeats: overlap_pairs counts it once, in the scan that
+/// finds the voxels' runs, so no compaction (and no wait) is spent on it here.
 template <class P, class M = memory_space_t<P>>
 void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv,
                   std::size_t seg_total, const region_coder& coder, buffer<std::uint64_t, M>& keys,
@@ -256,11 +255,7 @@ void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv
   for_each_index(policy, inside, instance_to_node{nv.active, ov});
   for_each_range_element(policy, seg_offsets.view(), seg_total,
                          segment_item{nv, coder, a, inside, kv, ov});
-  // stable: owners stay ascending within a voxel
-  if (coder.framed)
-    sort_by_key_bits(policy, kv, ov, coder.bits);
-  else
-    sort_by_key(policy, keys, owners);
+  sort_by_key_bits(policy, kv, ov, coder.bits);  // stable: owners stay ascending within a voxel
 }
 
 }  // namespace disc::detail

@@ -23,6 +23,19 @@ struct agg {
 inline std::map<std::string, agg> kernels, copies, apis, syncs;
 inline unsigned long long windows = 0, window_ns = 0;
 inline uint64_t t_on = 0;
+// The first window's records in time order (dump's timeline): where the GPU idles between
+// kernels and what the CPU does meanwhile.
+struct event {
+  uint64_t start, end;
+  char kind;  // k kernel, c copy, m memset, s sync, r runtime call
+  std::string name;
+};
+inline std::vector<event> first_window;
+inline uint64_t first_on = 0, first_off = 0;
+inline void keep(uint64_t start, uint64_t end, char kind, const std::string& name) {
+  if (first_off != 0 && start >= first_on && start < first_off)
+    first_window.push_back({start, end, kind, name});
+}
 
 // A report of zeros from a tracer that never started would read as "no launches": fail loudly.
 inline void check(CUptiResult r, const char* what) {
@@ -51,26 +64,31 @@ inline void CUPTIAPI buf_done(CUcontext, uint32_t, uint8_t* b, size_t, size_t va
     switch (r->kind) {
       case CUPTI_ACTIVITY_KIND_CONCURRENT_KERNEL: {
         auto* k = reinterpret_cast<CUpti_ActivityKernel10*>(r);
-        auto& a = kernels[demangle(k->name)];
+        const std::string n = demangle(k->name);
+        auto& a = kernels[n];
         a.count++, a.ns += k->end - k->start;
+        keep(k->start, k->end, 'k', n);
         break;
       }
       case CUPTI_ACTIVITY_KIND_MEMCPY: {
         auto* m = reinterpret_cast<CUpti_ActivityMemcpy6*>(r);
         auto& a = copies["memcpy kind " + std::to_string(m->copyKind)];
         a.count++, a.ns += m->end - m->start, a.bytes += m->bytes;
+        keep(m->start, m->end, 'c', std::to_string(m->bytes) + " B");
         break;
       }
       case CUPTI_ACTIVITY_KIND_MEMSET: {
         auto* m = reinterpret_cast<CUpti_ActivityMemset4*>(r);
         auto& a = copies["memset"];
         a.count++, a.ns += m->end - m->start, a.bytes += m->bytes;
+        keep(m->start, m->end, 'm', std::to_string(m->bytes) + " B");
         break;
       }
       case CUPTI_ACTIVITY_KIND_SYNCHRONIZATION: {
         auto* s = reinterpret_cast<CUpti_ActivitySynchronization2*>(r);
         auto& a = syncs["sync type " + std::to_string(s->type)];
         a.count++, a.ns += s->end - s->start;
+        keep(s->start, s->end, 's', "sync");
         break;
       }
       case CUPTI_ACTIVITY_KIND_RUNTIME: {
@@ -79,6 +97,7 @@ inline void CUPTIAPI buf_done(CUcontext, uint32_t, uint8_t* b, size_t, size_t va
         cuptiGetCallbackName(CUPTI_CB_DOMAIN_RUNTIME_API, c->cbid, &name);
         auto& a = apis[name ? name : "?"];
         a.count++, a.ns += c->end - c->start;
+        keep(c->start, c->end, 'r', name ? name : "?");
         break;
       }
       default:
@@ -103,6 +122,7 @@ inline void off() {
   check(cuptiGetTimestamp(&t), "cuptiGetTimestamp");
   for (auto k : kinds)
     check(cuptiActivityDisable(k), "cuptiActivityDisable");
+  if (windows == 0) first_on = t_on, first_off = t;
   windows++, window_ns += t - t_on;
 }
 inline void dump(const char* path) {
@@ -133,6 +153,21 @@ inline void dump(const char* path) {
   section("copies", copies);
   section("syncs", syncs);
   section("runtime api", apis);
+  // The first window in time order; GPU idle is the time between kernels, copies and memsets.
+  std::sort(first_window.begin(), first_window.end(),
+            [](const event& a, const event& b) { return a.start < b.start; });
+  uint64_t busy_end = first_on, idle = 0;
+  for (const auto& e : first_window)
+    if (e.kind == 'k' || e.kind == 'c' || e.kind == 'm') {
+      if (e.start > busy_end) idle += e.start - busy_end;
+      busy_end = std::max(busy_end, e.end);
+    }
+  std::fprintf(f, "\n== timeline of the first window: %.3f ms, GPU idle %.3f ms before its last work\n",
+               (first_off - first_on) / 1e6, idle / 1e6);
+  for (const auto& e : first_window)
+    if (e.kind != 'r' || e.name.find("GetLastError") == std::string::npos)
+      std::fprintf(f, "%9.2f %8.2f %c %s\n", (e.start - first_on) / 1e3, (e.end - e.start) / 1e3,
+                   e.kind, e.name.substr(0, 160).c_str());
   std::fclose(f);
 }
 }  // namespace trace

@@ -4,6 +4,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
+#include <disc/core/detail/csr.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
@@ -195,9 +196,7 @@ segment_points<memory_space_t<P>> backproject_counted(const P& policy, const pin
     select_binary(policy, el, depth, elements, keys.view(), r.pixel.view());
   }
   r.offsets = buffer<std::uint32_t, M>(policy, std::size_t{segments} + 1);
-  buffer<std::uint32_t, M> queries(policy, std::size_t{segments} + 1);
-  sequence(policy, queries, 0u);
-  lower_bound(policy, keys, queries, r.offsets);
+  detail::offsets_of_sorted(policy, keys.view(), r.offsets.view());
   r.points = buffer<vec3f, M>(policy, counts.valid);
   for_each_index(policy, counts.valid,
                  unproject_pixel{r.pixel.view(), static_cast<std::size_t>(cam.width),

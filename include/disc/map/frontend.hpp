@@ -9,6 +9,7 @@
 #pragma once
 
 #include <disc/cluster/dbscan.hpp>
+#include <disc/core/detail/csr.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/fused.hpp>
 #include <disc/geometry/backproject.hpp>
@@ -107,17 +108,15 @@ std::size_t compact_segment_voxels(const P& policy, segment_voxels<M>& v,
   auto centroids = picked(v.centroids);
   auto normals = picked(v.normals);
   auto view_dirs = picked(v.view_dirs);
-  buffer<std::uint32_t, M> queries(policy, std::size_t{v.segment_count} + 1);
   for_each_indices(policy, gather_loop(ids, seg, kept_seg), gather_loop(ids, v.keys, keys),
                    gather_loop(ids, v.counts, counts), gather_loop(ids, v.centroids, centroids),
-                   gather_loop(ids, v.normals, normals), gather_loop(ids, v.view_dirs, view_dirs),
-                   sequence_loop(queries, 0u));
+                   gather_loop(ids, v.normals, normals), gather_loop(ids, v.view_dirs, view_dirs));
   v.keys = std::move(keys);
   v.counts = std::move(counts);
   v.centroids = std::move(centroids);
   v.normals = std::move(normals);
   v.view_dirs = std::move(view_dirs);
-  lower_bound(policy, kept_seg, queries, v.offsets);
+  offsets_of_sorted(policy, kept_seg.view(), v.offsets.view());
   return n - m;
 }
 

@@ -4,6 +4,7 @@
 
 #include <disc/core/algorithm.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/sorted_search.hpp>
 #include <disc/core/error.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/view.hpp>
@@ -65,6 +66,23 @@ struct write_segment_of {
 template <class P>
 void expand_segments(const P& policy, view<const std::uint32_t> offsets, view<std::uint32_t> seg) {
   for_each_index(policy, seg.size(), write_segment_of{offsets, seg});
+}
+
+/// Writes offsets[s] = the first element of ascending segment ids `seg` that is s or more.
+struct write_sorted_offset {
+  view<const std::uint32_t> seg;
+  view<std::uint32_t> offsets;
+  DISC_HD void operator()(std::size_t s) const {
+    offsets[s] = lower_index(seg, static_cast<std::uint32_t>(s));
+  }
+};
+
+/// The CSR offsets (segments + 1 entries) of elements sorted by segment id `seg`: a binary
+/// search per offset, in one launch (no sequence of queries to write first).
+template <class P>
+void offsets_of_sorted(const P& policy, view<const std::uint32_t> seg,
+                       view<std::uint32_t> offsets) {
+  for_each_index(policy, offsets.size(), write_sorted_offset{seg, offsets});
 }
 
 /// Writes offsets[r] = size_of(r) for the n ranges and 0 after them: the sizes that

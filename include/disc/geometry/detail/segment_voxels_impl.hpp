@@ -5,7 +5,6 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
-#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
@@ -124,19 +123,9 @@ buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_poin
   return ids;
 }
 
-/// Writes keys[j] = the voxel of sorted point ids[j].
-struct write_point_voxel {
-  segment_point_source src;
-  view<const std::uint32_t> ids;
-  view<voxel_key> keys;
-  DISC_HD void operator()(std::size_t j) const {
-    voxel_key k;
-    voxel_of(src.points[ids[j]], src.voxel_size, k);
-    keys[j] = k;
-  }
-};
-
-/// Writes head[j] (1 where sorted point j starts a (segment, voxel) run) and its contribution.
+/// Writes keys[j] = the voxel of sorted point ids[j], head[j] = 1 where it starts a (segment,
+/// voxel) run, and its contribution. The previous point's voxel is recomputed, not read, so one
+/// launch does it all.
 struct write_run_head_and_sum {
   segment_point_source src;
   view<const std::uint32_t> ids;
@@ -146,24 +135,16 @@ struct write_run_head_and_sum {
   vec3f camera_centre;
   DISC_HD void operator()(std::size_t j) const {
     const std::uint32_t i = ids[j];
-    const voxel_key k = keys[j];
-    head[j] = (j == 0 || keys[j - 1] != k || src.segment[ids[j - 1]] != src.segment[i]) ? 1u : 0u;
+    voxel_key k, before;
+    voxel_of(src.points[i], src.voxel_size, k);
+    keys[j] = k;
+    if (j > 0) voxel_of(src.points[ids[j - 1]], src.voxel_size, before);
+    head[j] = (j == 0 || before != k || src.segment[ids[j - 1]] != src.segment[i]) ? 1u : 0u;
     const vec3f p = src.points[i];
     sums[j] = {p - k.corner(src.voxel_size), src.normals.empty() ? vec3f{0, 0, 0} : src.normals[i],
                normalized_or_zero(p - camera_centre), 1u};
   }
 };
-
-/// Per sorted point j: its voxel, 1 where a new (segment, voxel) run starts, and its
-/// contribution.
-template <class P>
-void segment_voxel_heads(const P& policy, const segment_point_source& src,
-                         view<const std::uint32_t> ids, vec3f camera_centre, view<voxel_key> keys,
-                         view<std::uint32_t> head, view<segment_voxel_sum> sums) {
-  for_each_index(policy, ids.size(), write_point_voxel{src, ids, keys});
-  for_each_index(policy, ids.size(),
-                 write_run_head_and_sum{src, ids, keys, head, sums, camera_centre});
-}
 
 /// Writes fv[run] = j where sorted point j starts a run (rv holds run id + 1 per point), and
 /// fv[runs] = the point count after the last: the runs as CSR offsets.
@@ -176,33 +157,37 @@ struct write_run_first {
   }
 };
 
-/// Sorted point j's contribution, as a reduction term.
-struct contribution_at {
-  view<const segment_voxel_sum> contrib;
-  DISC_HD segment_voxel_sum operator()(std::size_t j) const { return contrib[j]; }
-};
-
-/// Writes voxel r's outputs (key, count, centroid, normal, view direction, segment) from the
-/// run's sums and its first point fv[r].
+/// Voxel r's outputs (key, count, centroid, normal, view direction) from its run's sums, added by
+/// one thread in point order (the same sums on both backends: runs are the few points of one
+/// voxel, too short for a block each), and the segment offsets that start at it.
 struct write_segment_voxel {
   segment_point_source src;
   view<const std::uint32_t> iv, fv;
   view<const voxel_key> pk;
-  view<const segment_voxel_sum> sv;
+  view<const segment_voxel_sum> contrib;
   view<voxel_key> kv;
   view<std::uint32_t> cv;
   view<vec3f> gv, nv, dv;
-  view<std::uint32_t> segv;
+  view<std::uint32_t> offsets;  ///< segments + 1
+
+  DISC_HD std::uint32_t segment(std::size_t r) const { return src.segment[iv[fv[r]]]; }
   DISC_HD void operator()(std::size_t r) const {
-    const std::uint32_t i = iv[fv[r]];
+    segment_voxel_sum s = contrib[fv[r]];
+    for (std::uint32_t j = fv[r] + 1; j < fv[r + 1]; ++j)
+      s = s + contrib[j];
     const voxel_key k = pk[fv[r]];
-    const segment_voxel_sum s = sv[r];
     kv[r] = k;
     cv[r] = s.count;
     gv[r] = k.corner(src.voxel_size) + s.offset * (1.0f / static_cast<float>(s.count));
     nv[r] = normalized_or_zero(s.normal);
     dv[r] = normalized_or_zero(s.view_dir);
-    segv[r] = src.segment[i];
+    // Runs are sorted by segment: run r starts every segment after the previous run's.
+    const std::uint32_t seg = segment(r), runs = static_cast<std::uint32_t>(kv.size());
+    for (std::uint32_t t = r == 0 ? 0 : segment(r - 1) + 1; t <= seg; ++t)
+      offsets[t] = static_cast<std::uint32_t>(r);
+    if (r + 1 == runs)
+      for (std::uint32_t t = seg + 1; t < offsets.size(); ++t)
+        offsets[t] = runs;
   }
 };
 
@@ -217,19 +202,15 @@ void finish_segment_voxels(const P& policy, const segment_point_source& src,
   buffer<std::uint32_t, M> run(policy, m);
   buffer<segment_voxel_sum, M> contrib(policy, m);
   buffer<voxel_key, M> point_keys(policy, m);
-  segment_voxel_heads(policy, src, ids.view(), camera_centre, point_keys.view(), run.view(),
-                      contrib.view());
+  for_each_index(policy, m,
+                 write_run_head_and_sum{src, ids.view(), point_keys.view(), run.view(),
+                                        contrib.view(), camera_centre});
   inclusive_scan(policy, run, run);  // run id + 1
   const std::size_t u = m == 0 ? 0 : std::get<0>(read_each(policy, run.view().subview(m - 1, 1)));
-  buffer<std::uint32_t, M> first(policy, u + 1), voxel_segment(policy, u);
-  if (m == 0) fill(policy, first, 0u);
+  buffer<std::uint32_t, M> first(policy, u + 1);
+  out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{out.segment_count} + 1);
+  if (m == 0) fill(policy, out.offsets, 0u);
   for_each_index(policy, m, write_run_first{run.view(), first.view()});
-  // A thread per run, adding in point order (the same sums on both backends): runs are the few
-  // points of one voxel, too short for a block each.
-  buffer<segment_voxel_sum, M> sums(policy, u);
-  for_each_index(policy, u,
-                 reduce_each_segment<csr_bounds, contribution_at, segment_voxel_sum, plus>{
-                     {first.view()}, {contrib.view()}, sums.view(), {}, {}});
   out.keys = buffer<voxel_key, M>(policy, u);
   out.counts = buffer<std::uint32_t, M>(policy, u);
   out.centroids = buffer<vec3f, M>(policy, u);
@@ -237,13 +218,9 @@ void finish_segment_voxels(const P& policy, const segment_point_source& src,
   out.view_dirs = buffer<vec3f, M>(policy, u);
   for_each_index(
       policy, u,
-      write_segment_voxel{src, ids.view(), first.view(), point_keys.view(), sums.view(),
+      write_segment_voxel{src, ids.view(), first.view(), point_keys.view(), contrib.view(),
                           out.keys.view(), out.counts.view(), out.centroids.view(),
-                          out.normals.view(), out.view_dirs.view(), voxel_segment.view()});
-  out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{out.segment_count} + 1);
-  buffer<std::uint32_t, M> queries(policy, std::size_t{out.segment_count} + 1);
-  sequence(policy, queries, 0u);
-  lower_bound(policy, voxel_segment, queries, out.offsets);
+                          out.normals.view(), out.view_dirs.view(), out.offsets.view()});
 }
 
 }  // namespace disc::detail

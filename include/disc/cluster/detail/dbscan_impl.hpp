@@ -67,11 +67,10 @@ struct write_cluster_offset {
 /// Writes labels[i] = core point i's component number within its segment, -1 for the others.
 struct write_core_label {
   view<const std::uint8_t> core;
-  view<const std::uint32_t> rank, parent, seg;
-  view<const std::int32_t> cluster_offset;
+  view<const std::uint32_t> rank, parent, seg, offsets;
   view<std::int32_t> labels;
   DISC_HD void operator()(std::size_t i) const {
-    labels[i] = core[i] ? static_cast<std::int32_t>(rank[parent[i]]) - cluster_offset[seg[i]] : -1;
+    labels[i] = core[i] ? static_cast<std::int32_t>(rank[parent[i]] - rank[offsets[seg[i]]]) : -1;
   }
 };
 
@@ -85,8 +84,11 @@ void dbscan_number(const P& policy, view<const std::uint32_t> parent, view<const
   const std::size_t n = parent.size();
   for_each_index(policy, n + 1, write_component_head{n, core, parent, rank});
   exclusive_scan(policy, rank, rank, std::uint32_t{0});
-  for_each_index(policy, offsets.size(), write_cluster_offset{rank, offsets, cluster_offset});
-  for_each_index(policy, n, write_core_label{core, rank, parent, seg, cluster_offset, labels});
+  // Labels subtract their segment's offset, so they read rank[offsets[s]] rather than the
+  // offsets written in the same launch.
+  for_each_indices(policy,
+                   index_loop{offsets.size(), write_cluster_offset{rank, offsets, cluster_offset}},
+                   index_loop{n, write_core_label{core, rank, parent, seg, offsets, labels}});
 }
 
 /// Writes border sorted point j's label: the smallest among the core points within eps, or -1.

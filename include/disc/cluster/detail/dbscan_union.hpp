@@ -170,23 +170,21 @@ void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
                         view<const std::uint8_t> sorted_core, view<const std::uint32_t> offsets,
                         view<std::uint32_t> parent, bool per_column = is_cuda_policy_v<P>) {
   const std::size_t n = parent.size(), n_seg = offsets.size() - 1;
-  buffer<std::uint32_t, M> root(policy, n);
+  buffer<std::uint32_t, M> root(policy, n), name(policy, n);
+  buffer<std::uint64_t, M> vote(policy, n_seg);
   auto r = root.view();
-  sequence(policy, r, std::uint32_t{0});
+  for_each_indices(policy, sequence_loop(r, std::uint32_t{0}), fill_loop(vote, std::uint64_t{0}),
+                   fill_loop(name, ~std::uint32_t{0}));
   const column_split link_split{per_column ? std::uint32_t{link_sparse_neighbours::tasks} : 1u};
   for_each_index(policy, n * link_split.tasks,
                  link_sparse_neighbours{g, eps2, sorted_core, r, link_split});
   uf_flatten(policy, r);
-  buffer<std::uint64_t, M> vote(policy, n_seg);
-  fill(policy, vote, std::uint64_t{0});
   for_each_index(policy, n_seg * vote_largest_root::samples,
                  vote_largest_root{offsets, sorted_core, r, vote.view()});
   const column_split unite_split{per_column ? 9u : 1u};
   for_each_index(policy, n * unite_split.tasks,
                  unite_unskipped{g, eps2, sorted_core, vote.view(), r, unite_split});
   uf_flatten(policy, r);
-  buffer<std::uint32_t, M> name(policy, n);
-  fill(policy, name, ~std::uint32_t{0});
   for_each_index(policy, n, min_input_index{g.order, r, name.view()});
   for_each_index(policy, n, write_input_root{g.order, r, name.view(), parent});
 }

@@ -190,7 +190,6 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
                               view<const std::uint32_t> seg, std::size_t n_segments,
                               const dbscan_census& c, double side, view<std::uint32_t> ids) {
   const std::size_t n = points.size();
-  sequence(policy, ids, std::uint32_t{0});
   const std::uint64_t ny = std::uint64_t(c.hi.y - c.lo.y + 1),
                       nz = std::uint64_t(c.hi.z - c.lo.z + 1);
   const std::uint64_t cells = std::uint64_t(c.hi.x - c.lo.x + 1) * ny * nz;  // < 2^63
@@ -198,33 +197,48 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
   const int seg_bits = std::bit_width(std::uint64_t(n_segments) - 1);
   buffer<std::uint64_t, M> keys(policy, n);
   if (cell_bits + seg_bits <= 64) {
-    for_each_index(
-        policy, n,
-        write_segment_cell_code{points, side, c.lo, ny, nz, cell_bits, seg, keys.view()});
+    for_each_indices(policy, sequence_loop(ids, std::uint32_t{0}),
+                     index_loop{n, write_segment_cell_code{points, side, c.lo, ny, nz, cell_bits,
+                                                           seg, keys.view()}});
     sort_by_key_bits(policy, keys.view(), ids, std::max(1, cell_bits + seg_bits));
     return;
   }
-  for_each_index(policy, n, write_cell_key_bits{points, side, keys.view()});
+  for_each_indices(policy, sequence_loop(ids, std::uint32_t{0}),
+                   index_loop{n, write_cell_key_bits{points, side, keys.view()}});
   sort_by_key(policy, keys, ids);
   buffer<std::uint32_t, M> seg_keys(policy, n);
   gather(policy, ids, seg, seg_keys);
   sort_by_key_bits(policy, seg_keys.view(), ids, key_bits_for(n_segments - 1));
 }
 
-/// Writes head[j] = 1 where sorted point j starts a cell (a new segment ss or cell key sk).
-struct write_cell_head {
-  view<const std::uint32_t> ss;
-  view<const std::uint64_t> sk;
+/// Sorted point j of the grid: its point, segment and cell key, and head[j] = 1 where j > 0
+/// starts a cell (a new segment or cell key), 0 elsewhere, so that the heads' inclusive scan is
+/// the cell ids. Point j - 1's segment and key are recomputed, not read: one launch.
+struct write_sorted_point {
+  view<const std::uint32_t> order;
+  view<const vec3f> in;
+  view<const std::uint32_t> seg;
+  double side;
+  view<vec3f> points;
+  view<std::uint32_t> ss;
+  view<std::uint64_t> sk;
   view<std::uint32_t> head;
   DISC_HD void operator()(std::size_t j) const {
-    head[j] = (j == 0 || ss[j] != ss[j - 1] || sk[j] != sk[j - 1]) ? 1u : 0u;
+    const vec3f p = in[order[j]];
+    const std::uint32_t s = seg[order[j]];
+    const std::uint64_t k = dbscan_key(p, side).bits;
+    points[j] = p;
+    ss[j] = s;
+    sk[j] = k;
+    head[j] =
+        j > 0 && (seg[order[j - 1]] != s || dbscan_key(in[order[j - 1]], side).bits != k) ? 1u : 0u;
   }
 };
 
-/// values[j] -= 1: turns the inclusive scan of the cell heads (cell id + 1) into cell ids.
-struct decrement_at {
-  view<std::uint32_t> values;
-  DISC_HD void operator()(std::size_t j) const { values[j] -= 1; }
+/// Whether sorted point j starts a cell (head as write_sorted_point leaves it).
+struct is_cell_start {
+  view<const std::uint32_t> head;
+  DISC_HD bool operator()(std::uint32_t j) const { return j == 0 || head[j] != 0; }
 };
 
 /// Writes cols[t] = column t % 9 of cell t / 9 (see grid_ref::search_column).
@@ -249,26 +263,23 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
                    {},
                    {}};
   sort_by_segment_and_cell<P, M>(policy, points, seg, n_segments, c, side, g.order.view());
-  gather(policy, g.order, points, g.points);
   buffer<std::uint32_t, M> segment(policy, n);
   buffer<std::uint64_t, M> key(policy, n);
-  gather(policy, g.order, seg, segment);
-  auto sk = key.view();
-  auto ss = segment.view();
-  for_each_index(policy, n, write_cell_key_bits{g.points.view(), side, sk});
-  for_each_index(policy, n, write_cell_head{ss, sk, g.cell_of.view()});
-  buffer<std::uint32_t, M> starts(policy, n + 1);
-  const std::size_t m = select_indices(policy, n, starts.view().first(n),
-                                       is_nonzero_at<std::uint32_t>{g.cell_of.view()});
-  inclusive_scan(policy, g.cell_of, g.cell_of);  // cell id + 1
-  for_each_index(policy, n, decrement_at{g.cell_of.view()});
-  g.cell_start = buffer<std::uint32_t, M>(policy, m + 1);
-  copy(policy, starts.view().first(m), g.cell_start.view().first(m));
-  fill(policy, g.cell_start.view().subview(m, 1), static_cast<std::uint32_t>(n));
+  const auto ss = segment.view();
+  const auto sk = key.view();
+  for_each_index(policy, n,
+                 write_sorted_point{g.order.view(), points, seg, side, g.points.view(), ss, sk,
+                                    g.cell_of.view()});
+  g.cell_start = buffer<std::uint32_t, M>(policy, n + 1);
+  const std::size_t m =
+      select_indices(policy, n, g.cell_start.view().first(n), is_cell_start{g.cell_of.view()});
+  g.cell_start.resize(policy, m + 1);  // within the allocation: nothing moves
+  inclusive_scan(policy, g.cell_of, g.cell_of);
   g.cell_seg = buffer<std::uint32_t, M>(policy, m);
   g.cell_key = buffer<std::uint64_t, M>(policy, m);
-  gather(policy, g.cell_start.view().first(m), ss, g.cell_seg);
-  gather(policy, g.cell_start.view().first(m), sk, g.cell_key);
+  const auto firsts = g.cell_start.view().first(m);
+  for_each_indices(policy, gather_loop(firsts, ss, g.cell_seg), gather_loop(firsts, sk, g.cell_key),
+                   fill_loop(g.cell_start.view().subview(m, 1), static_cast<std::uint32_t>(n)));
   g.columns = buffer<point_range, M>(policy, m * 9);
   for_each_index(policy, m * 9, write_cell_column{g.ref(), g.columns.view()});
   return g;

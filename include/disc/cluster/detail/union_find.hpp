@@ -5,9 +5,9 @@
 // ever decrease. Finds halve paths with plain atomic stores: they only write an ancestor into a
 // node that is already not a root, which can never undo a link. Relaxed ordering suffices since
 // every write moves a parent to one of its ancestors (the scheme of ECL-CC and of Jayanti and
-// Tarjan's randomised-free variant). A halving find racing with a flattening pass can store a stale
-// grandparent over a node just set to its root, so final roots come from uf_flatten, which only
-// reads while it walks.
+// Tarjan's randomised-free variant). A halving find racing with a flattening pass could store a
+// stale grandparent over a node just set to its root, so final roots come from uf_flatten, a pass
+// of its own after the unions whose every store is a root.
 #pragma once
 
 #include <disc/core/algorithm.hpp>
@@ -46,33 +46,26 @@ DISC_HD inline void uf_unite(view<std::uint32_t> parent, std::uint32_t a, std::u
   }
 }
 
-/// The root of `x` without writing: for passes where other threads may be writing roots, since a
-/// path-halving find could store a stale grandparent over a node another thread just flattened.
-DISC_HD inline std::uint32_t uf_root(view<const std::uint32_t> parent, std::uint32_t x) {
-  std::uint32_t p = parent[x];
-  while (p != x) {
-    x = p;
-    p = parent[x];
-  }
-  return x;
-}
-
-/// Writes root[i] = the root of i, reading parent only (see uf_root).
-struct write_uf_root {
-  view<const std::uint32_t> parent;
-  view<std::uint32_t> root;
+/// Points parent[i] at its root. Other threads read and write meanwhile: every store is a root
+/// and a root is an ancestor of every node whose chain reaches the stored node, so a find that
+/// reads a stored value still ends at the same root (the accesses are atomic).
+struct flatten_to_root {
+  view<std::uint32_t> parent;
   DISC_HD void operator()(std::size_t i) const {
-    root[i] = uf_root(parent, static_cast<std::uint32_t>(i));
+    auto x = static_cast<std::uint32_t>(i);
+    std::uint32_t p = atomic_load(parent[x]);
+    while (p != x) {
+      x = p;
+      p = atomic_load(parent[x]);
+    }
+    atomic_store(parent[i], x);
   }
 };
 
-/// parent[i] = the root of i for every i, once all unions are done: roots are read without
-/// writes into a scratch array, then copied back, so no find can undo another's flattening.
+/// parent[i] = the root of i for every i, once all unions are done: one pass in place.
 template <class P>
 void uf_flatten(const P& policy, view<std::uint32_t> parent) {
-  buffer<std::uint32_t, memory_space_t<P>> root(policy, parent.size());
-  for_each_index(policy, parent.size(), write_uf_root{parent, root.view()});
-  copy(policy, root, parent);
+  for_each_index(policy, parent.size(), flatten_to_root{parent});
 }
 
 }  // namespace disc::detail

@@ -77,6 +77,13 @@ patch(inc + "core/detail/value_calls.hpp", [
      "  const bool was_on = std::exchange(call_counter::on, false);\n"
      "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n"
      "  *count = ")])
+# for_each_indices is one launch on CUDA however many loops it runs; the host runs them in turn.
+patch(inc + "core/fused.hpp", [
+    ("void launch_fused(const host& policy, const index_loop<F>&... loops) {\n",
+     "void launch_fused(const host& policy, const index_loop<F>&... loops) {\n"
+     "  call_counter::add(\"disc::for_each_indices\", false);\n"
+     "  const bool was_on = std::exchange(call_counter::on, false);\n"
+     "  struct restore { bool v; ~restore() { call_counter::on = v; } } r{was_on};\n")])
 patch(inc + "map/mapper.hpp", [
     ("    auto checks = detail::validate_frame(policy_, frame, map_, where);",
      "    detail::call_counter::stage = -1;\n    auto checks = detail::validate_frame(policy_, frame, map_, where);"),

@@ -156,15 +156,12 @@ struct mask_row_element {
   }
 };
 
-/// Rows of `pooled` for the segment nodes' masks.
-template <class P, class M>
-buffer<float, M> node_rows(const P& policy, const pooled_masks<M>& pooled,
-                           view<const std::uint32_t> mask) {
+/// Rows of `pooled` for the segment nodes' masks, into `out` (a loop of for_each_indices).
+template <class M>
+auto node_rows_loop(const pooled_masks<M>& pooled, view<const std::uint32_t> mask,
+                    buffer<float, M>& out) {
   const std::size_t c = pooled.channels;
-  buffer<float, M> out(policy, mask.size() * c);
-  for_each_index(policy, mask.size() * c,
-                 mask_row_element{out.view(), pooled.features.view(), mask, c});
-  return out;
+  return index_loop{mask.size() * c, mask_row_element{out.view(), pooled.features.view(), mask, c}};
 }
 
 /// offsets[m] = the first voxel of mask m's segment: that of the first kept mask not below m.
@@ -273,11 +270,13 @@ frame_nodes<M> frame_features(const P& policy, const frame_input<T>& f,
       view<const float>(reinterpret_cast<const float*>(fe.voxels.normals.data()), 3 * v)};
   const auto q = detail::view_quality_with(policy, f.clip, clip, geo, qc, checks.global_sq.view());
   frame_feature_rows<M>& rows = out.rows;
-  rows.dino = node_rows(policy, dino, seg.mask.view());
-  rows.clip = node_rows(policy, clip, seg.mask.view());
+  rows.dino = buffer<float, M>(policy, seg.count * dino.channels);
+  rows.clip = buffer<float, M>(policy, seg.count * clip.channels);
   rows.quality = buffer<float, M>(policy, seg.count);
-  for_each_index(policy, seg.count,
-                 segment_quality{rows.quality.view(), q.view(), seg.mask.view()});
+  for_each_indices(
+      policy, node_rows_loop(dino, seg.mask.view(), rows.dino),
+      node_rows_loop(clip, seg.mask.view(), rows.clip),
+      index_loop{seg.count, segment_quality{rows.quality.view(), q.view(), seg.mask.view()}});
   segment_colours(policy, f.masks, f.colour, seg.mask.view(), rows.colour, rows.colour_weight);
   count_bad_rows(policy, rows, checks.bad_rows.view());
   return out;

@@ -189,6 +189,53 @@ TEMPLATE_TEST_CASE("region items are the instance voxels inside paired segment b
   REQUIRE(framed > 10);
 }
 
+TEMPLATE_TEST_CASE("region items refuse frame bounds that a pair's box leaves", "[map][region]",
+                   DISC_TEST_POLICIES) {
+  // The mapper sizes the slabs by the frame's x columns without reading their count; bounds
+  // narrower than the pairs' boxes must throw, not write past the slabs.
+  using namespace map_components_test;
+  const auto policy = disc_test::make_policy<TestType>();
+  std::mt19937_64 rng(77);
+  int refused = 0;
+  for (int round = 0; round < 20; ++round) {
+    const scene sc = random_scene(rng, 6, 4);
+    std::vector<std::uint64_t> pairs;
+    std::size_t slabs = 0;
+    for (std::uint32_t i = 0; i < 6; ++i)
+      for (std::uint32_t s = 0; s < 4; ++s)
+        if (disc::intersects(sc.records[i].box, sc.seg_boxes[s])) {
+          pairs.push_back(std::uint64_t(i) << 32 | s);
+          slabs += (disc::detail::voxel_range::of(sc.seg_boxes[s], voxel)
+                    & disc::detail::voxel_range::of(sc.records[i].box, voxel))
+                       .slabs();
+        }
+    std::vector<std::uint32_t> active;
+    for (const auto p : pairs)
+      if (active.empty() || active.back() != p >> 32) active.push_back(std::uint32_t(p >> 32));
+    disc::vec3<std::int32_t> lo = sc.seg_keys[0].coordinates(), hi = lo;
+    for (const key k : sc.seg_keys)
+      lo = disc::min(lo, k.coordinates()), hi = disc::max(hi, k.coordinates());
+    const auto coder = disc::detail::region_coder::of(lo, {lo.x, hi.y, hi.z});  // one x column
+    const device_scene<TestType> d(policy, sc, active);
+    const auto pairs_dev = disc::to_buffer(policy, pairs);
+    const disc::detail::region_pairs rp{pairs_dev.view(), d.seg_boxes.view(), d.records.view(),
+                                        d.heap.view(), voxel};
+    disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> keys;
+    disc::buffer<std::uint32_t, disc::memory_space_t<TestType>> owners;
+    const auto run = [&] {
+      disc::detail::region_items(policy, rp, d.nodes(), sc.seg_keys.size(), coder, keys, owners);
+    };
+    CAPTURE(round, pairs.size(), slabs);
+    if (slabs > pairs.size()) {
+      REQUIRE_THROWS_WITH(run(), Catch::Contains("leaves the frame's voxel bounds"));
+      ++refused;
+    } else {
+      REQUIRE_NOTHROW(run());
+    }
+  }
+  REQUIRE(refused > 5);
+}
+
 TEMPLATE_TEST_CASE("overlap pairs count the voxels every two nodes share", "[map][region]",
                    DISC_TEST_POLICIES) {
   const auto policy = disc_test::make_policy<TestType>();

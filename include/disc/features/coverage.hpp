@@ -11,6 +11,7 @@
 #include <disc/core/atomic.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/sorted_search.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/fused.hpp>
 #include <disc/core/sort.hpp>
@@ -153,8 +154,18 @@ template <memory_space M>
 struct pending_coverage {
   mask_coverage<M> out;
   patch_layout layout;
-  buffer<std::uint32_t, M> counts, keys, starts;
+  buffer<std::uint32_t, M> counts, keys;
   buffer<std::int64_t, M> entries;
+};
+
+/// offsets[k] = the first coverage entry of mask k: the first key >= k * patches.
+struct write_mask_entry_offset {
+  view<const std::uint32_t> keys;
+  std::uint32_t patches;
+  view<std::uint32_t> offsets;
+  DISC_HD void operator()(std::size_t k) const {
+    offsets[k] = lower_index(keys, static_cast<std::uint32_t>(k) * patches);
+  }
 };
 
 template <execution_policy P>
@@ -172,13 +183,10 @@ pending_coverage<memory_space_t<P>> coverage_unread(const P& policy, const patch
                          layout,
                          buffer<std::uint32_t, M>(policy, slots),
                          buffer<std::uint32_t, M>(policy, slots),
-                         buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1),
                          buffer<std::int64_t, M>(policy, 1)};
   pc.out.count = masks.count;
   pc.out.offsets = buffer<std::uint32_t, M>(policy, std::size_t{masks.count} + 1);
-  // offsets[k] = the first entry whose key is >= k * patches: the searches' queries.
-  for_each_indices(policy, fill_loop(pc.counts, std::uint32_t{0}),
-                   sequence_loop(pc.starts, std::uint32_t{0}, static_cast<std::uint32_t>(patches)));
+  fill(policy, pc.counts, std::uint32_t{0});
   const std::size_t hw = masks.pixel_count();
   if (!masks.labels.empty() && slots > 0)
     for_each_index(policy, hw,
@@ -201,14 +209,17 @@ mask_coverage<memory_space_t<P>> finish_coverage(const P& policy,
   using M = memory_space_t<P>;
   mask_coverage<M> out = std::move(pc.out);
   out.entries = entries;
-  auto kv = pc.keys.view().first(entries);
-  lower_bound(policy, kv, pc.starts, out.offsets);
+  const auto kv = pc.keys.view().first(entries);
+  const auto patches = static_cast<std::uint32_t>(pc.layout.patch_count());
   out.patch = buffer<std::uint32_t, M>(policy, entries);
   out.pixels = buffer<std::uint32_t, M>(policy, entries);
   out.coverage = buffer<float, M>(policy, entries);
-  for_each_index(policy, entries,
+  for_each_indices(
+      policy,
+      index_loop{out.offsets.size(), write_mask_entry_offset{kv, patches, out.offsets.view()}},
+      index_loop{entries,
                  write_coverage_entry{kv, pc.counts.view(), out.patch.view(), out.pixels.view(),
-                                      out.coverage.view(), pc.layout.patch_count(), pc.layout});
+                                      out.coverage.view(), patches, pc.layout}});
   return out;
 }
 

@@ -97,15 +97,16 @@ struct region_slab_count {
   DISC_HD std::uint32_t operator()(std::size_t p) const { return rp.range(p).slabs(); }
 };
 
-/// runs[t] = slab t (of the CSR slab offsets `so`); len[t] = its run's length, 0 past the last.
+/// runs[t] = slab t (of the CSR slab offsets `so`, whose last entry is the slab total, read on
+/// the device); len[t] = its run's length, 0 past the last (and past `runs`, which a caller that
+/// sized it by a bound checks afterwards).
 struct write_slab_run {
   region_pairs rp;
   view<const std::uint32_t> so;
   view<slab_run> runs;
   view<std::uint32_t> len;
-  std::size_t slabs;
   DISC_HD void operator()(std::size_t t) const {
-    if (t >= slabs) {
+    if (t >= so[so.size() - 1] || t >= runs.size()) {
       len[t] = 0;
       return;
     }
@@ -123,10 +124,14 @@ struct region_coder {
   bool framed = false;
   frame_key_code code{};
   int bits = 64;  ///< radix bits of every name
+  /// The x columns of the frame's voxel bounds, which bound a pair's slabs (a segment's box lies
+  /// in them); 0 when unknown.
+  std::uint32_t slab_bound = 0;
 
   /// The coder for frame voxel bounds [lo, hi] (empty when hi < lo).
   static region_coder of(vec3<std::int32_t> lo, vec3<std::int32_t> hi) {
     region_coder c;
+    if (hi.x >= lo.x) c.slab_bound = static_cast<std::uint32_t>(std::int64_t{hi.x} - lo.x + 1);
     if (!frame_key_code::fits(lo, hi)) return c;
     c.framed = true;
     c.code = {lo, std::uint32_t(hi.y - lo.y + 1), std::uint32_t(hi.z - lo.z + 1)};
@@ -137,6 +142,9 @@ struct region_coder {
     return framed ? std::uint64_t{code.encode(k)} : k.bits;
   }
 };
+
+/// The most slabs region_voxels sizes by bound without reading their count (about 20 MB).
+inline constexpr std::size_t max_unread_slabs = std::size_t{1} << 20;
 
 /// Voxel k of slab t's run, and whether it lies in the slab's z range.
 struct slab_voxel {
@@ -186,15 +194,26 @@ template <class P, class M = memory_space_t<P>>
 void region_voxels(const P& policy, const region_pairs& rp, const region_coder& coder,
                    std::size_t reserve, std::size_t trailing, buffer<std::uint64_t, M>& keys,
                    buffer<std::uint32_t, M>& owners) {
-  buffer<std::uint32_t, M> slab_offsets(policy, rp.pairs.size() + 1);
-  const std::size_t slabs =
-      range_offsets(policy, rp.pairs.size(), region_slab_count{rp}, slab_offsets.view());
+  const std::size_t pairs = rp.pairs.size();
+  buffer<std::uint32_t, M> slab_offsets(policy, pairs + 1);
+  // Slabs sized by the frame's bound need no wait for their count; a bound far past any real
+  // frame's (pathological boxes) reads the count instead.
+  const std::size_t bound = std::size_t{coder.slab_bound} * pairs;
+  std::size_t slabs = bound;
+  if (coder.slab_bound > 0 && bound <= max_unread_slabs)
+    range_offsets_known(policy, pairs, region_slab_count{rp}, slab_offsets.view());
+  else
+    slabs = range_offsets(policy, pairs, region_slab_count{rp}, slab_offsets.view());
   buffer<slab_run, M> runs(policy, slabs);
   buffer<std::uint32_t, M> co(policy, slabs + 1);
   for_each_index(policy, slabs + 1,
-                 write_slab_run{rp, slab_offsets.view(), runs.view(), co.view(), slabs});
+                 write_slab_run{rp, slab_offsets.view(), runs.view(), co.view()});
   exclusive_scan(policy, co, co, 0u);
-  const std::size_t candidates = to_host(policy, co.view().subview(slabs, 1))[0];
+  const auto [candidates, total] =
+      read_each(policy, co.view().subview(slabs, 1), slab_offsets.view().subview(pairs, 1));
+  require(total <= slabs, "disc::detail::region_voxels",
+          "a pair's box leaves the frame's voxel bounds (" + std::to_string(total) + " slabs for "
+              + std::to_string(slabs) + ")");
   const slab_voxel sv{runs.view(), rp.heap};
   buffer<std::uint32_t, M> pos(policy, candidates + 1);
   fill(policy, pos.view().subview(candidates, 1), 0u);

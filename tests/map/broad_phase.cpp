@@ -71,6 +71,7 @@ TEMPLATE_TEST_CASE("broad phase equals brute force through cascades", "[map][bro
   std::mt19937_64 rng(20261213);
   std::vector<record> rec;
   std::size_t max_levels = 0;
+  std::vector<std::uint32_t> last;
   for (int frame = 0; frame < 60; ++frame) {
     std::vector<std::uint32_t> changed;
     const int created = frame < 40 ? 400 : 20;
@@ -93,8 +94,12 @@ TEMPLATE_TEST_CASE("broad phase equals brute force through cascades", "[map][bro
       rec[i].box = disc::merge(rec[i].box, random_box(rng, 4.0f));
       changed.push_back(static_cast<std::uint32_t>(i));
     }
-    // Duplicates in one update are allowed.
+    // Duplicates in one update are allowed; late frames repeat the previous frame's ids too, so
+    // the pending list holds repeats across updates.
     if (!changed.empty()) changed.push_back(changed.front());
+    const std::vector<std::uint32_t> now = changed;
+    if (frame >= 40) changed.insert(changed.end(), last.begin(), last.end());
+    last = now;
     const auto changed_dev = disc::to_buffer(policy, changed);
     const auto rec_dev = disc::to_buffer(policy, rec);
     index.update(policy, rec_dev.view(), changed_dev.view());

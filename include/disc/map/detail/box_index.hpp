@@ -196,16 +196,20 @@ class box_index {
   }
 
   /// Records that `ids` changed (or were created): they join the pending list, which is merged
-  /// into the trees once it outgrows `base`. Strong exception safety: on a failed allocation
-  /// the index is as it was.
+  /// into the trees once it outgrows `base`. The list keeps repeats (an instance seen in many
+  /// frames) until it outgrows `base`, and only then drops them (a sort and a wait for the
+  /// device), so most updates wait for nothing; queries count a repeated hit once. Strong
+  /// exception safety: on a failed allocation the index is as it was.
   template <policy_for<M> P>
   void update(const P& policy, view<const instance_record> rec, view<const std::uint32_t> ids) {
     if (ids.empty()) return;
     buffer<std::uint32_t, M> next(policy, pending_.size() + ids.size());
     for_each_indices(policy, copy_loop(pending_.view(), next.view().first(pending_.size())),
                      copy_loop(ids, next.view().subview(pending_.size(), ids.size())));
-    sort_bits(policy, next.view(), key_bits_for(rec.size()));
-    next = unique_sorted(policy, next);
+    if (next.size() > base) {
+      sort_bits(policy, next.view(), key_bits_for(rec.size()));
+      next = unique_sorted(policy, next);
+    }
     if (next.size() > base)
       cascade(policy, rec, std::move(next));
     else

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <disc/cluster/dbscan.hpp>
+#include <disc/core/detail/csr.hpp>
 #include <disc/core/functional.hpp>
 #include <disc/core/fused.hpp>
 #include <disc/geometry/backproject.hpp>
@@ -107,17 +108,15 @@ std::size_t compact_segment_voxels(const P& policy, segment_voxels<M>& v,
   auto centroids = picked(v.centroids);
   auto normals = picked(v.normals);
   auto view_dirs = picked(v.view_dirs);
-  buffer<std::uint32_t, M> queries(policy, std::size_t{v.segment_count} + 1);
   for_each_indices(policy, gather_loop(ids, seg, kept_seg), gather_loop(ids, v.keys, keys),
                    gather_loop(ids, v.counts, counts), gather_loop(ids, v.centroids, centroids),
-                   gather_loop(ids, v.normals, normals), gather_loop(ids, v.view_dirs, view_dirs),
-                   sequence_loop(queries, 0u));
+                   gather_loop(ids, v.normals, normals), gather_loop(ids, v.view_dirs, view_dirs));
   v.keys = std::move(keys);
   v.counts = std::move(counts);
   v.centroids = std::move(centroids);
   v.normals = std::move(normals);
   v.view_dirs = std::move(view_dirs);
-  lower_bound(policy, kept_seg, queries, v.offsets);
+  offsets_of_sorted(policy, kept_seg.view(), v.offsets.view());
   return n - m;
 }
 
@@ -283,12 +282,9 @@ frontend_result<memory_space_t<P>> run_frontend(const P& policy, const pinhole_c
   frontend_result<M> r;
   const detail::frame_point_census c =
       detail::filter_and_count(policy, camera, depth, pose, masks, config, r.filtered, where);
-  if (c.voxels.first_out_of_range != ~std::uint64_t(0)) {
-    throw error(where, "the point of pixel "
-                           + std::to_string(c.voxels.first_out_of_range % camera.pixel_count())
-                           + " lies outside the voxel key range (coordinates / voxel size beyond "
-                             "[-2^20, 2^20 - 1])");
-  }
+  // The census names segment elements; a binary stack's are (mask, pixel) pairs.
+  detail::require_in_key_range(c.voxels, where, "the point of pixel",
+                               [&](std::uint64_t e) { return e % camera.pixel_count(); });
   if (c.voxels.ok > 0) {
     r.voxel_lo = c.voxels.lo;
     r.voxel_hi = c.voxels.hi;

@@ -162,8 +162,9 @@ inline void dump(const char* path) {
       if (e.start > busy_end) idle += e.start - busy_end;
       busy_end = std::max(busy_end, e.end);
     }
-  std::fprintf(f, "\n== timeline of the first window: %.3f ms, GPU idle %.3f ms before its last work\n",
-               (first_off - first_on) / 1e6, idle / 1e6);
+  std::fprintf(
+      f, "\n== timeline of the first window: %.3f ms, GPU idle %.3f ms before its last work\n",
+      (first_off - first_on) / 1e6, idle / 1e6);
   for (const auto& e : first_window)
     if (e.kind != 'r' || e.name.find("GetLastError") == std::string::npos)
       std::fprintf(f, "%9.2f %8.2f %c %s\n", (e.start - first_on) / 1e3, (e.end - e.start) / 1e3,

@@ -29,6 +29,25 @@ struct same_half {
 struct is_odd {
   DISC_HD bool operator()(std::uint64_t x) const { return (x & 1u) != 0; }
 };
+/// x -> a x + b under wrap-around: composition is associative and not commutative, so a scan
+/// that combines out of order gives a different result.
+struct affine {
+  std::uint32_t a = 1, b = 0;
+  friend bool operator==(const affine&, const affine&) = default;
+};
+struct compose {
+  DISC_HD affine operator()(const affine& f, const affine& g) const {
+    return {f.a * g.a, f.b * g.a + g.b};
+  }
+};
+struct low_bit_set {
+  DISC_HD bool operator()(std::uint32_t x) const { return (x & 1u) != 0; }
+};
+
+/// The one-block path's edges (single_block.hpp: tiles of 4096, limit 16384) and both sides.
+inline std::vector<std::size_t> tile_sizes() {
+  return {1, 2, 511, 512, 4095, 4096, 4097, 8191, 12289, 16383, 16384, 16385, 40000};
+}
 
 }  // namespace core_primitives_test
 
@@ -143,6 +162,51 @@ TEMPLATE_TEST_CASE("inclusive and exclusive scans match std", "[core]", DISC_TES
     std::inclusive_scan(host.begin(), host.end(), want.begin(),
                         [](auto a, auto b) { return std::max(a, b); });
     REQUIRE(disc::to_host(policy, in) == want);
+  }
+}
+
+TEMPLATE_TEST_CASE("scans and selections agree with serial code across tile and limit sizes",
+                   "[core]", DISC_TEST_POLICIES) {
+  auto policy = make_policy<TestType>();
+  using M = disc::memory_space_t<TestType>;
+  for (std::size_t n : tile_sizes()) {
+    CAPTURE(n);
+    const auto ints = random_integers<std::uint32_t>(n, 3 * n + 1, 0, 1u << 20);
+    std::vector<affine> fs(n);
+    for (std::size_t i = 0; i < n; ++i)
+      fs[i] = {2 * ints[i] + 1, ints[i] >> 3};
+    auto in = disc::to_buffer(policy, fs);
+    disc::buffer<affine, M> out(policy, n);
+    std::vector<affine> want(n);
+    std::inclusive_scan(fs.begin(), fs.end(), want.begin(), compose{});
+    disc::inclusive_scan(policy, in, out, compose{});
+    REQUIRE(disc::to_host(policy, out) == want);
+    const affine start{3, 7};
+    std::exclusive_scan(fs.begin(), fs.end(), want.begin(), start, compose{});
+    disc::exclusive_scan(policy, in, in, start, compose{});  // in place
+    REQUIRE(disc::to_host(policy, in) == want);
+
+    auto iv = disc::to_buffer(policy, ints);
+    disc::buffer<std::uint32_t, M> kept(policy, n);
+    std::vector<std::uint32_t> want_kept, want_idx;
+    for (std::size_t i = 0; i < n; ++i)
+      if (ints[i] & 1u) {
+        want_kept.push_back(ints[i]);
+        want_idx.push_back(static_cast<std::uint32_t>(i));
+      }
+    std::size_t m = disc::copy_if(policy, iv, kept, low_bit_set{});
+    REQUIRE(m == want_kept.size());
+    REQUIRE(disc::to_host(policy, kept.view().first(m)) == want_kept);
+    std::vector<std::uint32_t> idx(n);
+    std::iota(idx.begin(), idx.end(), 0u);
+    auto ids = disc::to_buffer(policy, idx);
+    m = disc::copy_if(policy, ids, iv, kept, low_bit_set{});  // stencil form
+    REQUIRE(m == want_idx.size());
+    REQUIRE(disc::to_host(policy, kept.view().first(m)) == want_idx);
+    // Nothing kept and everything kept.
+    REQUIRE(disc::copy_if(policy, ids, kept, [] DISC_HD(std::uint32_t) { return false; }) == 0);
+    REQUIRE(disc::copy_if(policy, ids, kept, [] DISC_HD(std::uint32_t) { return true; }) == n);
+    REQUIRE(disc::to_host(policy, kept) == idx);
   }
 }
 

@@ -53,12 +53,22 @@ void transform_reduce_into(const P& policy, std::size_t n, F f, T init, Op op, v
 }
 
 /// out[i] = in[0] op ... op in[i]. `in` and `out` have equal sizes and may be the same view.
+/// On CUDA a short input is scanned by one block in one launch (detail/single_block.hpp).
 template <execution_policy P, viewable In, viewable Out, class Op = plus>
 void inclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, Op op = {}) {
   auto in = as_view(in_arg);
   auto out = as_view(out_arg);
   detail::require_equal_sizes(in.size(), out.size(), "disc::inclusive_scan", "in", "out");
   if (in.empty()) return;
+#if DISC_HAS_CUDA
+  if constexpr (is_cuda_policy_v<P>) {
+    using V = detail::value_of<decltype(in.begin())>;
+    using T = std::decay_t<std::invoke_result_t<Op&, V, V>>;
+    if (detail::single_block_fits<T>(in.size()))
+      return detail::single_block_scan<false>(policy.stream(), "disc::inclusive_scan", in.begin(),
+                                              out.begin(), in.size(), T{}, op);
+  }
+#endif
   detail::with_thrust(policy, "disc::inclusive_scan", [&](auto&& tp) {
     thrust::inclusive_scan(tp, in.begin(), in.end(), out.begin(), op);
   });
@@ -71,6 +81,13 @@ void exclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, T init, Op op =
   auto out = as_view(out_arg);
   detail::require_equal_sizes(in.size(), out.size(), "disc::exclusive_scan", "in", "out");
   if (in.empty()) return;
+#if DISC_HAS_CUDA
+  if constexpr (is_cuda_policy_v<P>) {
+    if (detail::single_block_fits<T>(in.size()))
+      return detail::single_block_scan<true>(policy.stream(), "disc::exclusive_scan", in.begin(),
+                                             out.begin(), in.size(), init, op);
+  }
+#endif
   detail::with_thrust(policy, "disc::exclusive_scan", [&](auto&& tp) {
     thrust::exclusive_scan(tp, in.begin(), in.end(), out.begin(), init, op);
   });

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <disc/core/buffer.hpp>
+#include <disc/core/detail/single_block.hpp>
 #include <disc/core/detail/staging.hpp>
 #include <disc/core/detail/thrust_policy.hpp>
 
@@ -15,6 +16,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
+#include <type_traits>
+#include <utility>
 
 #if DISC_HAS_CUDA
 #include <cub/device/device_reduce.cuh>
@@ -63,6 +66,20 @@ R cub_value(const cuda& policy, std::string_view where, std::string_view call, R
   read_staged(policy.stream(), scratch.data(), sizeof(R), &value, where);
   return value;
 }
+
+/// A one-block selection (single_block.hpp) of short input whose count comes back to the host.
+template <class V, class Source, class Out>
+std::size_t single_block_select_count(const cuda& policy, std::string_view where, Source src,
+                                      std::size_t n, Out out) {
+  buffer<std::int64_t, device_memory> count(policy, 1);
+  single_block_select<V>(policy.stream(), where, src, n, out, count.data());
+  std::int64_t value = 0;
+  read_staged(policy.stream(), count.data(), sizeof value, &value, where);
+  return static_cast<std::size_t>(value);
+}
+
+template <class It>
+using value_of = std::remove_cvref_t<decltype(*std::declval<It>())>;
 #endif
 
 /// op-reduction of [first, first + n) from `init`.
@@ -130,6 +147,9 @@ T reduce_range(const cuda& policy, std::string_view where, It first, std::size_t
 template <class It, class Out, class Pred>
 std::size_t select_range(const cuda& policy, std::string_view where, It first, std::size_t n,
                          Out out, Pred pred) {
+  if (n <= single_block_limit)
+    return single_block_select_count<value_of<It>>(policy, where,
+                                                   select_if_source<It, Pred>{first, pred}, n, out);
   return static_cast<std::size_t>(cub_value<std::int64_t>(
       policy, where, "cub::DeviceSelect::If",
       [&](void* temp, std::size_t& bytes, std::int64_t* count) {
@@ -151,6 +171,9 @@ void reduce_range_into(const cuda& policy, std::string_view where, It first, std
 template <class It, class Out, class Pred>
 void select_range_known(const cuda& policy, std::string_view where, It first, std::size_t n,
                         Out out, Pred pred) {
+  if (n <= single_block_limit)
+    return single_block_select<value_of<It>>(
+        policy.stream(), where, select_if_source<It, Pred>{first, pred}, n, out, nullptr);
   cub_run(policy, where, "cub::DeviceSelect::If", 256,
           [&](void* temp, std::size_t& bytes, unsigned char* head) {
             return cub::DeviceSelect::If(temp, bytes, first, out,
@@ -162,6 +185,9 @@ void select_range_known(const cuda& policy, std::string_view where, It first, st
 template <class It, class Out, class Pred>
 void select_range_into(const cuda& policy, std::string_view where, It first, std::size_t n, Out out,
                        Pred pred, std::int64_t* count) {
+  if (n <= single_block_limit)
+    return single_block_select<value_of<It>>(
+        policy.stream(), where, select_if_source<It, Pred>{first, pred}, n, out, count);
   cub_run(policy, where, "cub::DeviceSelect::If", 0,
           [&](void* temp, std::size_t& bytes, unsigned char*) {
             return cub::DeviceSelect::If(temp, bytes, first, out, count,
@@ -172,6 +198,9 @@ void select_range_into(const cuda& policy, std::string_view where, It first, std
 template <class It, class Flags, class Out, class Pred>
 std::size_t select_flagged_range(const cuda& policy, std::string_view where, It first, Flags flags,
                                  std::size_t n, Out out, Pred pred) {
+  if (n <= single_block_limit)
+    return single_block_select_count<value_of<It>>(
+        policy, where, select_flagged_source<It, Flags, Pred>{first, flags, pred}, n, out);
   return static_cast<std::size_t>(cub_value<std::int64_t>(
       policy, where, "cub::DeviceSelect::FlaggedIf",
       [&](void* temp, std::size_t& bytes, std::int64_t* count) {

@@ -241,11 +241,41 @@ struct is_cell_start {
   DISC_HD bool operator()(std::uint32_t j) const { return j == 0 || head[j] != 0; }
 };
 
-/// Writes cols[t] = column t % 9 of cell t / 9 (see grid_ref::search_column).
+/// Cell c of the grid, whose first sorted position the cell starts hold (`count` of them, a
+/// value in device memory): its segment and key. The arrays are sized for one cell a point, so
+/// nobody waits for the count; past it, sentinels (segment and key all ones, start n) that come
+/// after every cell, so a search over all n entries ends where it would over the cells.
+struct write_cell {
+  view<const std::int64_t> count;
+  view<const std::uint32_t> ss;
+  view<const std::uint64_t> sk;
+  view<std::uint32_t> start;  ///< n + 1 entries
+  view<std::uint32_t> seg;
+  view<std::uint64_t> key;
+  DISC_HD void operator()(std::size_t c) const {
+    if (c < static_cast<std::size_t>(count[0])) {
+      seg[c] = ss[start[c]];
+      key[c] = sk[start[c]];
+      return;
+    }
+    if (c < seg.size()) {
+      seg[c] = ~std::uint32_t{0};
+      key[c] = ~std::uint64_t{0};
+    }
+    start[c] = static_cast<std::uint32_t>(seg.size());
+  }
+};
+
+/// Writes cols[t] = column t % 9 of cell t / 9 (see grid_ref::search_column); empty for a
+/// sentinel cell, which no point is in.
 struct write_cell_column {
   grid_ref r;
   view<point_range> cols;
   DISC_HD void operator()(std::size_t t) const {
+    if (r.cell_seg[t / 9] == ~std::uint32_t{0}) {
+      cols[t] = {};
+      return;
+    }
     cols[t] = r.search_column(static_cast<std::uint32_t>(t / 9), static_cast<int>(t % 9));
   }
 };
@@ -271,17 +301,17 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
                  write_sorted_point{g.order.view(), points, seg, side, g.points.view(), ss, sk,
                                     g.cell_of.view()});
   g.cell_start = buffer<std::uint32_t, M>(policy, n + 1);
-  const std::size_t m =
-      select_indices(policy, n, g.cell_start.view().first(n), is_cell_start{g.cell_of.view()});
-  g.cell_start.resize(policy, m + 1);  // within the allocation: nothing moves
+  buffer<std::int64_t, M> cells(policy, 1);
+  select_indices_into(policy, n, g.cell_start.view().first(n), is_cell_start{g.cell_of.view()},
+                      cells.view());
   inclusive_scan(policy, g.cell_of, g.cell_of);
-  g.cell_seg = buffer<std::uint32_t, M>(policy, m);
-  g.cell_key = buffer<std::uint64_t, M>(policy, m);
-  const auto firsts = g.cell_start.view().first(m);
-  for_each_indices(policy, gather_loop(firsts, ss, g.cell_seg), gather_loop(firsts, sk, g.cell_key),
-                   fill_loop(g.cell_start.view().subview(m, 1), static_cast<std::uint32_t>(n)));
-  g.columns = buffer<point_range, M>(policy, m * 9);
-  for_each_index(policy, m * 9, write_cell_column{g.ref(), g.columns.view()});
+  g.cell_seg = buffer<std::uint32_t, M>(policy, n);
+  g.cell_key = buffer<std::uint64_t, M>(policy, n);
+  for_each_index(
+      policy, n + 1,
+      write_cell{cells.view(), ss, sk, g.cell_start.view(), g.cell_seg.view(), g.cell_key.view()});
+  g.columns = buffer<point_range, M>(policy, n * 9);
+  for_each_index(policy, n * 9, write_cell_column{g.ref(), g.columns.view()});
   return g;
 }
 

@@ -200,7 +200,7 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
     for_each_indices(policy, sequence_loop(ids, std::uint32_t{0}),
                      index_loop{n, write_segment_cell_code{points, side, c.lo, ny, nz, cell_bits,
                                                            seg, keys.view()}});
-    sort_by_key_bits(policy, keys.view(), ids, std::max(1, cell_bits + seg_bits));
+    sort_values_by_key_bits(policy, keys.view(), ids, std::max(1, cell_bits + seg_bits));
     return;
   }
   for_each_indices(policy, sequence_loop(ids, std::uint32_t{0}),
@@ -208,7 +208,7 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
   sort_by_key(policy, keys, ids);
   buffer<std::uint32_t, M> seg_keys(policy, n);
   gather(policy, ids, seg, seg_keys);
-  sort_by_key_bits(policy, seg_keys.view(), ids, key_bits_for(n_segments - 1));
+  sort_values_by_key_bits(policy, seg_keys.view(), ids, key_bits_for(n_segments - 1));
 }
 
 /// Sorted point j of the grid: its point, segment and cell key, and head[j] = 1 where j > 0

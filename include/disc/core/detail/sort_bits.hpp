@@ -38,6 +38,14 @@ void sort_bits(const host& policy, view<K> keys, int) {
   sort(policy, keys);
 }
 
+/// sort_by_key_bits for a caller that needs only the values in key order: the keys are scratch,
+/// left in an unspecified order (on CUDA a sort of an odd number of passes copies back only the
+/// values).
+template <std::unsigned_integral K, class V>
+void sort_values_by_key_bits(const host& policy, view<K> keys, view<V> values, int bits) {
+  sort_by_key_bits(policy, keys, values, bits);
+}
+
 #if DISC_HAS_CUDA
 /// Runs `run(temp, temp_bytes)` (a CUB radix sort over double buffers) with its temporaries from
 /// the policy's memory, then copies each buffer whose result landed in its alternate back.
@@ -49,7 +57,7 @@ void cub_radix_sort(const cuda& policy, std::string_view call, Run run, Buffers&
   buffer<unsigned char, device_memory> temp(policy, temp_bytes);
   check_cuda(run(temp.data(), temp_bytes), where, call);
   auto copy_back = [&](auto& d) {
-    if (d.db.selector == 0) return;
+    if (d.db.selector == 0 || d.bytes == 0) return;
     check_cuda(cudaMemcpyAsync(d.db.d_buffers[0], d.db.d_buffers[1], d.bytes,
                                cudaMemcpyDeviceToDevice, policy.stream()),
                where, "cudaMemcpyAsync");
@@ -69,13 +77,15 @@ struct double_buffer {
         bytes(data.size() * sizeof(T)) {}
 };
 
+/// The CUB pair sort behind sort_by_key_bits; copies the keys back too when `keep_keys`.
 template <std::unsigned_integral K, class V>
-void sort_by_key_bits(const cuda& policy, view<K> keys, view<V> values, int bits) {
+void cub_sort_pairs(const cuda& policy, view<K> keys, view<V> values, int bits, bool keep_keys) {
   require_equal_sizes(keys.size(), values.size(), "disc::detail::sort_by_key_bits", "keys",
                       "values");
   if (keys.size() < 2) return;
   double_buffer<K> k(policy, keys);
   double_buffer<V> v(policy, values);
+  if (!keep_keys) k.bytes = 0;  // nothing to copy back
   cub_radix_sort(
       policy, "cub::DeviceRadixSort::SortPairs",
       [&](void* temp, std::size_t& bytes) {
@@ -83,6 +93,16 @@ void sort_by_key_bits(const cuda& policy, view<K> keys, view<V> values, int bits
                                                policy.stream());
       },
       k, v);
+}
+
+template <std::unsigned_integral K, class V>
+void sort_by_key_bits(const cuda& policy, view<K> keys, view<V> values, int bits) {
+  cub_sort_pairs(policy, keys, values, bits, true);
+}
+
+template <std::unsigned_integral K, class V>
+void sort_values_by_key_bits(const cuda& policy, view<K> keys, view<V> values, int bits) {
+  cub_sort_pairs(policy, keys, values, bits, false);
 }
 
 template <std::unsigned_integral K>

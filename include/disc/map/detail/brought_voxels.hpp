@@ -188,7 +188,7 @@ buffer<std::uint32_t, M> pair_order(const P& policy, const survivor_voxels<M>& v
   for_each_indices(policy, copy_loop(v.keys, keys), sequence_loop(order, 0u));
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
-  sort_by_key_bits(policy, surv.view(), order.view(), id_bits);
+  sort_values_by_key_bits(policy, surv.view(), order.view(), id_bits);
   return order;
 }
 

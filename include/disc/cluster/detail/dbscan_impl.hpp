@@ -105,11 +105,12 @@ struct write_border_label {
     for (int c = 0; c < 9; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
-      for (std::uint32_t k = b; k < e; ++k) {
-        if (!sorted_core[k]) continue;
-        const std::int32_t l = labels[g.order[k]];
-        if (l < best && within_eps(p, g.points[k], eps2)) best = l;
-      }
+      // The distance first: it reads the sorted points in order, the label a scattered load.
+      for (std::uint32_t k = b; k < e; ++k)
+        if (sorted_core[k] && within_eps(p, g.points[k], eps2)) {
+          const std::int32_t l = labels[g.order[k]];
+          best = l < best ? l : best;
+        }
     }
     labels[i] = best == std::numeric_limits<std::int32_t>::max() ? -1 : best;
   }

@@ -61,6 +61,13 @@ struct is_at_least {
   }
 };
 
+/// values[i]: an array as an index functor (the terms of a reduction over positions).
+template <class T>
+struct element_at {
+  view<const T> values;
+  DISC_HD T operator()(std::size_t i) const { return values[i]; }
+};
+
 /// values[i] != 0: the index predicate of select_indices over a flag or count array.
 template <class T>
 struct is_nonzero_at {

@@ -24,6 +24,16 @@
 
 namespace disc::detail {
 
+/// f(b) op f(b + 1) op ... op f(e - 1) in T, left to right, for b < e: one thread's reduction of a
+/// short range, the same additions in the same order on both backends.
+template <class T, class F, class Op>
+DISC_HD T fold_range(std::size_t b, std::size_t e, F f, Op op) {
+  T acc = f(b);
+  for (std::size_t i = b + 1; i < e; ++i)
+    acc = op(acc, f(i));
+  return acc;
+}
+
 /// out[s] = the op-reduction of f(i) over [begin(s), end(s)), or `empty`: one segment per
 /// iteration, the host's form of the reductions below.
 template <class Bounds, class F, class T, class Op>
@@ -35,14 +45,7 @@ struct reduce_each_segment {
   Op op;
   DISC_HD void operator()(std::size_t s) const {
     const std::size_t b = bounds.begin(s), e = bounds.end(s);
-    if (b == e) {
-      out[s] = empty;
-      return;
-    }
-    T acc = f(b);
-    for (std::size_t i = b + 1; i < e; ++i)
-      acc = op(acc, f(i));
-    out[s] = acc;
+    out[s] = b == e ? empty : fold_range<T>(b, e, f, op);
   }
 };
 

@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
@@ -172,9 +173,8 @@ struct write_segment_voxel {
 
   DISC_HD std::uint32_t segment(std::size_t r) const { return src.segment[iv[fv[r]]]; }
   DISC_HD void operator()(std::size_t r) const {
-    segment_voxel_sum s = contrib[fv[r]];
-    for (std::uint32_t j = fv[r] + 1; j < fv[r + 1]; ++j)
-      s = s + contrib[j];
+    const segment_voxel_sum s = fold_range<segment_voxel_sum>(
+        fv[r], fv[r + 1], element_at<segment_voxel_sum>{contrib}, plus{});
     const voxel_key k = pk[fv[r]];
     kv[r] = k;
     cv[r] = s.count;

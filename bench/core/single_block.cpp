@@ -50,30 +50,34 @@ void scan_device_wide(benchmark::State& state) {
   });
 }
 
+/// The selections' input: v = 0..n-1, every even value kept.
+struct select_case {
+  disc::cuda policy;
+  std::size_t n;
+  disc::buffer<std::uint32_t, disc::device_memory> v, out;
+  disc::buffer<std::int64_t, disc::device_memory> count;
+  explicit select_case(std::size_t size)
+      : n(size), v(policy, size), out(policy, size), count(policy, 1) {
+    disc::sequence(policy, v, 0u);
+  }
+};
+
 void select_one_block(benchmark::State& state) {
-  const disc::cuda policy;
-  const auto n = std::size_t(state.range(0));
-  disc::buffer<std::uint32_t, disc::device_memory> v(policy, n), out(policy, n);
-  disc::buffer<std::int64_t, disc::device_memory> count(policy, 1);
-  disc::sequence(policy, v, 0u);
-  time_calls(state, policy, [&] {
-    disc::detail::select_indices_into(policy, n, out, is_even_at{v.view()}, count.view());
+  select_case c(std::size_t(state.range(0)));
+  time_calls(state, c.policy, [&] {
+    disc::detail::select_indices_into(c.policy, c.n, c.out, is_even_at{c.v.view()}, c.count.view());
   });
 }
 
 void select_device_wide(benchmark::State& state) {
-  const disc::cuda policy;
-  const auto n = std::size_t(state.range(0));
-  disc::buffer<std::uint32_t, disc::device_memory> v(policy, n), out(policy, n);
-  disc::buffer<std::int64_t, disc::device_memory> count(policy, 1);
-  disc::sequence(policy, v, 0u);
-  time_calls(state, policy, [&] {
-    disc::detail::cub_run(policy, "bench", "cub::DeviceSelect::If", 0,
+  select_case c(std::size_t(state.range(0)));
+  time_calls(state, c.policy, [&] {
+    disc::detail::cub_run(c.policy, "bench", "cub::DeviceSelect::If", 0,
                           [&](void* temp, std::size_t& bytes, unsigned char*) {
                             return cub::DeviceSelect::If(
                                 temp, bytes, thrust::counting_iterator<std::uint32_t>(0),
-                                out.data(), count.data(), static_cast<std::int64_t>(n),
-                                is_even_at{v.view()}, policy.stream());
+                                c.out.data(), c.count.data(), static_cast<std::int64_t>(c.n),
+                                is_even_at{c.v.view()}, c.policy.stream());
                           });
   });
 }

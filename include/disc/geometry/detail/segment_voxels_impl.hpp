@@ -5,6 +5,7 @@
 #include <disc/core/algorithm.hpp>
 #include <disc/core/buffer.hpp>
 #include <disc/core/copy.hpp>
+#include <disc/core/detail/segmented_reduce.hpp>
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/numeric.hpp>
 #include <disc/core/sort.hpp>
@@ -111,8 +112,8 @@ buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_poin
     const int code_bits = key_bits_for(cells - 1);
     for_each_index(policy, m,
                    write_segment_voxel_code{src, ids.view(), keys.view(), code, code_bits});
-    sort_by_key_bits(policy, keys.view(), ids.view(),
-                     code_bits + key_bits_for(segments > 0 ? segments - 1 : 0));
+    sort_values_by_key_bits(policy, keys.view(), ids.view(),
+                            code_bits + key_bits_for(segments > 0 ? segments - 1 : 0));
     return ids;
   }
   for_each_index(policy, m, write_voxel_bits{src, ids.view(), keys.view()});
@@ -172,9 +173,8 @@ struct write_segment_voxel {
 
   DISC_HD std::uint32_t segment(std::size_t r) const { return src.segment[iv[fv[r]]]; }
   DISC_HD void operator()(std::size_t r) const {
-    segment_voxel_sum s = contrib[fv[r]];
-    for (std::uint32_t j = fv[r] + 1; j < fv[r + 1]; ++j)
-      s = s + contrib[j];
+    const segment_voxel_sum s = fold_range<segment_voxel_sum>(
+        fv[r], fv[r + 1], element_at<segment_voxel_sum>{contrib}, plus{});
     const voxel_key k = pk[fv[r]];
     kv[r] = k;
     cv[r] = s.count;

@@ -7,6 +7,11 @@
 
 #include <disc/core/config.hpp>
 
+#if defined(__CUDACC__)
+#include <cooperative_groups.h>
+#include <cooperative_groups/reduce.h>
+#endif
+
 #if __has_include(<cuda/atomic>)
 #include <cuda/atomic>
 #define DISC_HAS_LIBCUDACXX 1
@@ -76,6 +81,83 @@ DISC_HD T atomic_fetch_max(T& obj, T v, memory_order order = memory_order_relaxe
   while (old < v && !ref.compare_exchange_weak(old, v, order)) {
   }
   return old;
+}
+
+namespace detail {
+
+/// update(obj, v) once for all the lanes of a warp that reach it together with the same obj,
+/// their values first combined (associative and commutative `combine`); each host call is
+/// alone. A counter that most of a warp hits then takes one atomic instead of 32, where 32
+/// serialised ones on one address cost more than the frame's other work in that kernel
+/// (docs/benchmarks.md, session 22).
+template <class T, class Combine, class Update>
+DISC_HD void update_combined(T& obj, T v, Combine combine, Update update) {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 700
+  namespace cg = cooperative_groups;
+  const auto lanes =
+      cg::labeled_partition(cg::coalesced_threads(), reinterpret_cast<unsigned long long>(&obj));
+  v = cg::reduce(lanes, v, combine);
+  if (lanes.thread_rank() != 0) return;
+#else
+  static_cast<void>(combine);
+#endif
+  update(obj, v);
+}
+
+struct add_values {
+  template <class T>
+  DISC_HD T operator()(T a, T b) const {
+    return a + b;
+  }
+};
+struct min_values {
+  template <class T>
+  DISC_HD T operator()(T a, T b) const {
+    return b < a ? b : a;
+  }
+};
+struct max_values {
+  template <class T>
+  DISC_HD T operator()(T a, T b) const {
+    return a < b ? b : a;
+  }
+};
+struct fetch_add_update {
+  template <class T>
+  DISC_HD void operator()(T& obj, T v) const {
+    atomic_fetch_add(obj, v);
+  }
+};
+struct fetch_min_update {
+  template <class T>
+  DISC_HD void operator()(T& obj, T v) const {
+    atomic_fetch_min(obj, v);
+  }
+};
+struct fetch_max_update {
+  template <class T>
+  DISC_HD void operator()(T& obj, T v) const {
+    atomic_fetch_max(obj, v);
+  }
+};
+
+}  // namespace detail
+
+/// Atomically `obj += v`, `obj = min(obj, v)` and `obj = max(obj, v)` without the previous
+/// value: on the device the lanes of a warp that update one obj together combine first and
+/// one of them updates it (detail::update_combined). For counters and bounds that many threads
+/// hit at once.
+template <class T>
+DISC_HD void atomic_add_combined(T& obj, T v) {
+  detail::update_combined(obj, v, detail::add_values{}, detail::fetch_add_update{});
+}
+template <class T>
+DISC_HD void atomic_min_combined(T& obj, T v) {
+  detail::update_combined(obj, v, detail::min_values{}, detail::fetch_min_update{});
+}
+template <class T>
+DISC_HD void atomic_max_combined(T& obj, T v) {
+  detail::update_combined(obj, v, detail::max_values{}, detail::fetch_max_update{});
 }
 
 /// Atomic load and store.

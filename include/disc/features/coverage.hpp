@@ -99,7 +99,9 @@ struct count_labelled_pixel {
   patch_layout layout;
   DISC_HD void operator()(std::size_t p) const {
     const std::int32_t l = labels[p];
-    if (l > 0) atomic_fetch_add(cv[(std::size_t(l) - 1) * patches + layout.patch_of_pixel(p)], 1u);
+    // A warp's pixels are mostly one mask's in a few patches: combined, one atomic a patch.
+    if (l > 0)
+      atomic_add_combined(cv[(std::size_t(l) - 1) * patches + layout.patch_of_pixel(p)], 1u);
   }
 };
 
@@ -114,7 +116,7 @@ struct count_binary_pixel {
   DISC_HD void operator()(std::size_t e) const {
     const std::size_t p = e % hw;
     if (binary[e] != 0 && (labels.empty() || labels[p] == 0))
-      atomic_fetch_add(cv[(e / hw) * patches + layout.patch_of_pixel(p)], 1u);
+      atomic_add_combined(cv[(e / hw) * patches + layout.patch_of_pixel(p)], 1u);
   }
 };
 

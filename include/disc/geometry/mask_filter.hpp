@@ -101,12 +101,13 @@ namespace detail {
 DISC_HD inline void flush_run(view<mask_stats> out, std::int64_t k, const mask_stats& a) {
   if (k < 0 || a.area == 0) return;
   mask_stats& s = out[static_cast<std::size_t>(k)];
-  atomic_fetch_add(s.area, a.area);
-  if (a.depth_points) atomic_fetch_add(s.depth_points, a.depth_points);
-  atomic_fetch_min(s.u_min, a.u_min);
-  atomic_fetch_min(s.v_min, a.v_min);
-  atomic_fetch_max(s.u_max, a.u_max);
-  atomic_fetch_max(s.v_max, a.v_max);
+  // A large mask's chunks flush together: combined in the warp, one atomic a field.
+  atomic_add_combined(s.area, a.area);
+  atomic_add_combined(s.depth_points, a.depth_points);
+  atomic_min_combined(s.u_min, a.u_min);
+  atomic_min_combined(s.v_min, a.v_min);
+  atomic_max_combined(s.u_max, a.u_max);
+  atomic_max_combined(s.v_max, a.v_max);
 }
 
 /// The statistics pass over chunks of 32 (mask, pixel) elements; counts out-of-range labels.

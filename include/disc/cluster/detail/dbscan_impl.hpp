@@ -135,7 +135,8 @@ struct count_cluster_point {
   view<const std::uint32_t> seg;
   view<std::int32_t> sizes;
   DISC_HD void operator()(std::size_t i) const {
-    if (labels[i] >= 0) atomic_fetch_add(sizes[cluster_offset[seg[i]] + labels[i]], 1);
+    // Neighbouring points mostly share a cluster: combined in the warp, one atomic a cluster.
+    if (labels[i] >= 0) atomic_add_combined(sizes[cluster_offset[seg[i]] + labels[i]], 1);
   }
 };
 

@@ -31,7 +31,8 @@ inline constexpr std::size_t single_block_tile =
 /// microseconds of one block, less than a device-wide call's second launch costs the CPU.
 inline constexpr std::size_t single_block_limit = 4 * single_block_tile;
 
-/// Whether a scan of n values of type T takes the one-block path (T lives in registers).
+/// Whether a scan or selection of n values of type T takes the one-block path (T lives in
+/// registers).
 template <class T>
 constexpr bool single_block_fits(std::size_t n) {
   return n <= single_block_limit && sizeof(T) <= 16 && std::is_trivially_copyable_v<T>;

@@ -147,7 +147,7 @@ T reduce_range(const cuda& policy, std::string_view where, It first, std::size_t
 template <class It, class Out, class Pred>
 std::size_t select_range(const cuda& policy, std::string_view where, It first, std::size_t n,
                          Out out, Pred pred) {
-  if (n <= single_block_limit)
+  if (single_block_fits<value_of<It>>(n))
     return single_block_select_count<value_of<It>>(policy, where,
                                                    select_if_source<It, Pred>{first, pred}, n, out);
   return static_cast<std::size_t>(cub_value<std::int64_t>(
@@ -171,7 +171,7 @@ void reduce_range_into(const cuda& policy, std::string_view where, It first, std
 template <class It, class Out, class Pred>
 void select_range_known(const cuda& policy, std::string_view where, It first, std::size_t n,
                         Out out, Pred pred) {
-  if (n <= single_block_limit)
+  if (single_block_fits<value_of<It>>(n))
     return single_block_select<value_of<It>>(
         policy.stream(), where, select_if_source<It, Pred>{first, pred}, n, out, nullptr);
   cub_run(policy, where, "cub::DeviceSelect::If", 256,
@@ -185,7 +185,7 @@ void select_range_known(const cuda& policy, std::string_view where, It first, st
 template <class It, class Out, class Pred>
 void select_range_into(const cuda& policy, std::string_view where, It first, std::size_t n, Out out,
                        Pred pred, std::int64_t* count) {
-  if (n <= single_block_limit)
+  if (single_block_fits<value_of<It>>(n))
     return single_block_select<value_of<It>>(
         policy.stream(), where, select_if_source<It, Pred>{first, pred}, n, out, count);
   cub_run(policy, where, "cub::DeviceSelect::If", 0,
@@ -198,7 +198,7 @@ void select_range_into(const cuda& policy, std::string_view where, It first, std
 template <class It, class Flags, class Out, class Pred>
 std::size_t select_flagged_range(const cuda& policy, std::string_view where, It first, Flags flags,
                                  std::size_t n, Out out, Pred pred) {
-  if (n <= single_block_limit)
+  if (single_block_fits<value_of<It>>(n))
     return single_block_select_count<value_of<It>>(
         policy, where, select_flagged_source<It, Flags, Pred>{first, flags, pred}, n, out);
   return static_cast<std::size_t>(cub_value<std::int64_t>(

@@ -44,9 +44,11 @@ box cubes_of(const std::vector<key>& v) {
 
 /// A random blob of voxels around a random centre (negative coordinates included), sorted and
 /// unique; `flat` makes a one-voxel-thick wall, which stresses the slab search.
-std::vector<key> random_set(std::mt19937_64& rng, int max_size, bool flat) {
+/// `at` shifts the scene (to the ends of the coordinate range, within 11 voxels).
+std::vector<key> random_set(std::mt19937_64& rng, int max_size, bool flat, disc::vec3<int> at) {
   std::uniform_int_distribution<int> c(-5, 5), e(0, 6), n(0, max_size);
-  const int cx = c(rng), cy = c(rng), cz = c(rng), ex = e(rng), ey = e(rng), ez = flat ? 0 : e(rng);
+  const int cx = at.x + c(rng), cy = at.y + c(rng), cz = at.z + c(rng), ex = e(rng), ey = e(rng),
+            ez = flat ? 0 : e(rng);
   std::set<key> s;
   for (int i = n(rng); i > 0; --i) {
     std::uniform_int_distribution<int> dx(-ex, ex), dy(-ey, ey), dz(-ez, ez);
@@ -55,11 +57,11 @@ std::vector<key> random_set(std::mt19937_64& rng, int max_size, bool flat) {
   return {s.begin(), s.end()};
 }
 
-scene random_scene(std::mt19937_64& rng, int instances, int segments) {
+scene random_scene(std::mt19937_64& rng, int instances, int segments, disc::vec3<int> at = {}) {
   scene sc;
   for (int i = 0; i < instances; ++i) {
-    auto v = random_set(rng, 120, i % 3 == 0);
-    if (v.empty()) v.push_back(key::pack(i, 0, 0));
+    auto v = random_set(rng, 120, i % 3 == 0, at);
+    if (v.empty()) v.push_back(key::pack(at.x + i, at.y, at.z));
     disc::instance_record r;
     r.voxel_begin = static_cast<std::uint32_t>(sc.heap.size());
     r.voxel_count = static_cast<std::uint32_t>(v.size());
@@ -76,8 +78,8 @@ scene random_scene(std::mt19937_64& rng, int instances, int segments) {
     sc.instances.push_back(std::move(v));
   }
   for (int s = 0; s < segments; ++s) {
-    auto v = random_set(rng, 60, s % 4 == 1);
-    if (v.empty()) v.push_back(key::pack(0, s, 0));
+    auto v = random_set(rng, 60, s % 4 == 1, at);
+    if (v.empty()) v.push_back(key::pack(at.x, at.y + s, at.z));
     sc.seg_begin.push_back(static_cast<std::uint32_t>(sc.seg_keys.size()));
     sc.seg_count.push_back(static_cast<std::uint32_t>(v.size()));
     sc.seg_boxes.push_back(cubes_of(v));
@@ -112,9 +114,12 @@ struct device_scene {
         seg_begin(disc::to_buffer(p, sc.seg_begin)),
         seg_count(disc::to_buffer(p, sc.seg_count)),
         seg_boxes(disc::to_buffer(p, sc.seg_boxes)) {}
-  disc::detail::node_voxels nodes() const {
-    return {active.view(),    records.view(),   heap.view(),    hits.view(),
-            seg_begin.view(), seg_count.view(), seg_keys.view()};
+  /// Without segment boxes the nodes' extent is unknown (bring_voxels sorts twice).
+  disc::detail::node_voxels nodes(bool with_boxes = true) const {
+    return {active.view(),    records.view(),
+            heap.view(),      hits.view(),
+            seg_begin.view(), seg_count.view(),
+            seg_keys.view(),  with_boxes ? seg_boxes.view() : disc::view<const box>{}};
   }
 };
 
@@ -293,9 +298,12 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
   std::mt19937_64 rng(77);
   std::size_t merged = 0;     // components holding several instances: the merges must be exercised
   std::size_t saturated = 0;  // sums past 65535: saturation must be exercised
-  for (int round = 0; round < 40; ++round) {
+  constexpr int lo = key::min_coordinate + 11, hi = key::max_coordinate - 11;
+  const disc::vec3<int> places[] = {{0, 0, 0}, {hi, lo, 0}, {lo, lo, lo}, {hi, hi, hi}};
+  for (int round = 0; round < 48; ++round) {
     const int n_inst = static_cast<int>(rng() % 10), n_seg = static_cast<int>(rng() % 8);
-    const scene sc = random_scene(rng, n_inst, n_seg);
+    const scene sc = random_scene(rng, n_inst, n_seg, places[round % 4]);
+    const bool boxed = round % 8 < 4;   // with the nodes' boxes: one sort of the pairs
     std::vector<std::uint32_t> active;  // a random subset of the instances
     for (int i = 0; i < n_inst; ++i)
       if (rng() % 3 != 0) active.push_back(std::uint32_t(i));
@@ -345,8 +353,10 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     const device_scene<TestType> d(policy, sc, active);
     const disc::detail::node_components<M> comps{
         disc::to_buffer(policy, root), disc::to_buffer(policy, std::vector<std::uint32_t>{7})};
-    const auto plan = disc::detail::plan_frame(policy, d.nodes(), comps, first_new);
-    CAPTURE(round, n_inst, n_seg, changed.size());
+    const auto plan = disc::detail::plan_frame(policy, d.nodes(boxed), comps, first_new);
+    CAPTURE(round, n_inst, n_seg, changed.size(), boxed);
+    const auto code = disc::detail::pair_sort_code::of(plan.brought_box, voxel, plan.id_bits());
+    CHECK(code.fits == (brought_voxels > 0 && (boxed || n_seg == 0)));  // segments are brought
     CHECK(disc::to_host(policy, plan.nodes) == changed);
     CHECK(disc::to_host(policy, plan.survivor) == survivor);
     CHECK(disc::to_host(policy, plan.merged_at) == merged_at);
@@ -360,7 +370,7 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
     CHECK(plan.fused_targets == fused_into.size());
     CHECK(plan.merged_targets == merged_into.size());
     const auto cv =
-        disc::detail::gather_component_voxels(policy, d.nodes(), plan, first_new, voxel);
+        disc::detail::gather_component_voxels(policy, d.nodes(boxed), plan, first_new, voxel);
     const auto keys = disc::to_host(policy, cv.keys);
     const auto hits = disc::to_host(policy, cv.hits);
     REQUIRE(hits.size() == keys.size());
@@ -395,4 +405,49 @@ TEMPLATE_TEST_CASE("component voxels are the sorted union of their members", "[m
   }
   REQUIRE(merged > 10);
   REQUIRE(saturated > 10);
+}
+
+TEST_CASE("pair sort keys order pairs by survivor, then voxel", "[map][region]") {
+  using namespace map_components_test;
+  using disc::detail::pair_sort_code;
+  std::mt19937_64 rng(78);
+  constexpr int lo = key::min_coordinate, hi = key::max_coordinate;
+  // Boxes at the ends of the range, flat, one voxel, and the whole range on one axis.
+  const std::pair<disc::vec3<int>, disc::vec3<int>> spans[] = {
+      {{-3, 0, 5}, {9, 4, 5}},
+      {{lo, lo, lo}, {lo + 20, lo + 3, lo + 40}},
+      {{hi - 7, hi - 7, hi - 7}, {hi, hi, hi}},
+      {{2, 2, 2}, {2, 2, 2}},
+      {{lo, -1, 0}, {hi, 1, 3}}};
+  for (const auto& [a, b] : spans) {
+    std::vector<key> corners{key::pack(a.x, a.y, a.z), key::pack(b.x, b.y, b.z)};
+    const pair_sort_code code = pair_sort_code::of(cubes_of(corners), voxel, 12);
+    REQUIRE(code.fits);
+    std::vector<std::pair<std::uint32_t, key>> pairs;
+    for (int i = 0; i < 400; ++i) {
+      const auto pick = [&](int l, int h) {
+        return std::uniform_int_distribution<int>(l, h)(rng);
+      };
+      pairs.emplace_back(static_cast<std::uint32_t>(rng() % 4096),
+                         key::pack(pick(a.x, b.x), pick(a.y, b.y), pick(a.z, b.z)));
+    }
+    pairs.push_back(pairs.front());  // a repeat
+    std::size_t wide = 0, misordered = 0;
+    for (const auto& x : pairs) {
+      wide += code.bits < 64 && code.key(x.first, x.second) >> code.bits != 0;
+      for (const auto& y : pairs) {
+        const bool before = x.first != y.first ? x.first < y.first : x.second.bits < y.second.bits;
+        misordered += before != (code.key(x.first, x.second) < code.key(y.first, y.second));
+      }
+    }
+    CAPTURE(a.x, a.y, a.z, b.x, b.y, b.z, code.bits);
+    CHECK(wide == 0);
+    CHECK(misordered == 0);
+  }
+  // An unknown extent, or one that leaves the ids too few bits, takes the two-sort path.
+  CHECK_FALSE(pair_sort_code::of(disc::detail::node_voxels::everywhere(), voxel, 12).fits);
+  CHECK_FALSE(pair_sort_code::of(box::empty(), voxel, 12).fits);
+  const std::vector<key> far{key::pack(lo, lo, lo), key::pack(hi, hi, hi)};
+  CHECK_FALSE(pair_sort_code::of(cubes_of(far), voxel, 2).fits);
+  CHECK(pair_sort_code::of(cubes_of(far), voxel, 1).fits);
 }

@@ -70,9 +70,9 @@ class mapper {
     const auto& active = cand.instances;
     st.active = active.size();
     st.time.broad_phase_ms = clock.lap();
-    const detail::node_voxels nv{active.view(),        map_.records(),   map_.heap(),
-                                 map_.hits(),          seg.begin.view(), seg.voxel_count.view(),
-                                 fe.voxels.keys.view()};
+    const detail::node_voxels nv{active.view(),         map_.records(),   map_.heap(),
+                                 map_.hits(),           seg.begin.view(), seg.voxel_count.view(),
+                                 fe.voxels.keys.view(), seg.boxes.view()};
     buffer<std::uint64_t, memory_space> keys;
     buffer<std::uint32_t, memory_space> owners;
     const detail::region_pairs rp{pairs.view(), seg.boxes.view(), map_.records(), map_.heap(),
@@ -114,7 +114,7 @@ class mapper {
     finalize_stats st;
     const auto active = map_.alive_ids(policy_);
     const detail::node_voxels nv{
-        active.view(), map_.records(), map_.heap(), map_.hits(), {}, {}, {}};
+        active.view(), map_.records(), map_.heap(), map_.hits(), {}, {}, {}, {}};
     buffer<std::uint64_t, memory_space> keys;
     buffer<std::uint32_t, memory_space> owners;
     detail::node_items(policy_, nv, keys, owners);

@@ -12,6 +12,8 @@
 #include <disc/map/detail/plan.hpp>
 #include <disc/map/instance_map.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <tuple>
 
@@ -179,12 +181,73 @@ struct write_pair {
   }
 };
 
-/// The permutation that orders v by (survivor, voxel), stably: by voxel, then by survivor.
+/// One radix key for a (survivor, voxel) pair: the survivor id above the voxel's row-major
+/// (x, y, z) code in a box that holds every brought voxel, which keeps the voxel keys' order.
+/// Sorting it orders the pairs by survivor, then voxel, in id bits + code bits (about 35 for a
+/// frame of a large scene) where a voxel key alone takes 64. Not `fits` when the box is unknown
+/// or the key would not fit 64 bits.
+struct pair_sort_code {
+  vec3<std::int32_t> lo{};
+  std::uint64_t ny = 0, nz = 0;
+  int voxel_bits = 0, bits = 64;
+  bool fits = false;
+
+  /// The code for voxels whose cubes lie in `box` (one voxel of slack on every side absorbs the
+  /// rounding of its corners) and ids below 2^id_bits.
+  static pair_sort_code of(const aabb<float>& box, float voxel_size, int id_bits) {
+    pair_sort_code c;
+    if (!is_valid(box) || !(voxel_size > 0)) return c;
+    const auto cell = [voxel_size](float v, int slack) {
+      const double k = std::floor(static_cast<double>(v) / voxel_size) + slack;
+      return static_cast<std::int32_t>(
+          std::clamp<double>(k, voxel_key::min_coordinate, voxel_key::max_coordinate));
+    };
+    c.lo = {cell(box.min.x, -1), cell(box.min.y, -1), cell(box.min.z, -1)};
+    const vec3<std::int32_t> hi{cell(box.max.x, 1), cell(box.max.y, 1), cell(box.max.z, 1)};
+    const auto extent = [](std::int32_t a, std::int32_t b) {
+      return std::uint64_t(b - a) + 1;
+    };
+    c.ny = extent(c.lo.y, hi.y);
+    c.nz = extent(c.lo.z, hi.z);
+    c.voxel_bits = key_bits_for(extent(c.lo.x, hi.x) * c.ny * c.nz - 1);
+    c.bits = id_bits + c.voxel_bits;
+    c.fits = c.bits <= 64;
+    return c;
+  }
+  [[nodiscard]] DISC_HD std::uint64_t key(std::uint32_t survivor, voxel_key k) const {
+    const std::uint64_t x = std::uint32_t(k.x() - lo.x), y = std::uint32_t(k.y() - lo.y),
+                        z = std::uint32_t(k.z() - lo.z);
+    return (std::uint64_t{survivor} << voxel_bits) | ((x * ny + y) * nz + z);
+  }
+};
+
+/// sort_keys[i] = pair i's sort code, order[i] = i.
+struct write_pair_sort_key {
+  pair_sort_code code;
+  view<const std::uint64_t> keys;
+  view<const std::uint32_t> surv;
+  view<std::uint64_t> sort_keys;
+  view<std::uint32_t> order;
+  DISC_HD void operator()(std::size_t i) const {
+    sort_keys[i] = code.key(surv[i], voxel_key{keys[i]});
+    order[i] = static_cast<std::uint32_t>(i);
+  }
+};
+
+/// The permutation that orders v by (survivor, voxel), stably: one sort of `code`'s keys where
+/// it fits, else by voxel, then by survivor.
 template <class P, class M = memory_space_t<P>>
-buffer<std::uint32_t, M> pair_order(const P& policy, const survivor_voxels<M>& v, int id_bits) {
+buffer<std::uint32_t, M> pair_order(const P& policy, const survivor_voxels<M>& v, int id_bits,
+                                    const pair_sort_code& code) {
   const std::size_t n = v.keys.size();
   buffer<std::uint64_t, M> keys(policy, n);
-  buffer<std::uint32_t, M> order(policy, n), surv(policy, n);
+  buffer<std::uint32_t, M> order(policy, n);
+  if (code.fits) {
+    for_each_index(policy, n, write_pair_sort_key{code, v.keys, v.surv, keys.view(), order.view()});
+    sort_values_by_key_bits(policy, keys.view(), order.view(), code.bits);
+    return order;
+  }
+  buffer<std::uint32_t, M> surv(policy, n);
   for_each_indices(policy, copy_loop(v.keys, keys), sequence_loop(order, 0u));
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
@@ -208,9 +271,12 @@ struct added_start_of {
 /// the plan's, unique and ascending. One wait for the device: the pairs' counts.
 template <class P, class M = memory_space_t<P>>
 brought_voxels<M> bring_voxels(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
-                               std::uint32_t first_new, view<const std::uint32_t> survivors) {
+                               std::uint32_t first_new, view<const std::uint32_t> survivors,
+                               float voxel_size) {
   const survivor_voxels<M> members = member_voxels(policy, nv, plan);
-  const buffer<std::uint32_t, M> order = pair_order(policy, members, plan.id_bits());
+  const buffer<std::uint32_t, M> order =
+      pair_order(policy, members, plan.id_bits(),
+                 pair_sort_code::of(plan.brought_box, voxel_size, plan.id_bits()));
   const std::size_t n = order.size(), r = survivors.size();
   const sorted_members m{order.view(),
                          members.keys.view(),

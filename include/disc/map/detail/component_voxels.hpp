@@ -178,7 +178,7 @@ component_voxels<M> gather_component_voxels(const P& policy, const node_voxels& 
                                             const frame_plan<M>& plan, std::uint32_t first_new,
                                             float voxel_size) {
   component_voxels<M> out;
-  const auto b = bring_voxels(policy, nv, plan, first_new, plan.survivors.view());
+  const auto b = bring_voxels(policy, nv, plan, first_new, plan.survivors.view(), voxel_size);
   const std::size_t r = plan.survivors.size();
   const component_parts cp{plan.survivors.view(),
                            b.added_start.view(),

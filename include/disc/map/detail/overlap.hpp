@@ -27,6 +27,9 @@ struct node_voxels {
   view<const std::uint32_t> seg_begin;  ///< per segment node: first voxel in seg_keys
   view<const std::uint32_t> seg_count;  ///< per segment node: voxels
   view<const voxel_key> seg_keys;
+  /// Per segment node: the union of its voxels' cubes. Optional: without it a segment's box is
+  /// unknown (everything, see box).
+  view<const aabb<float>> seg_boxes;
 
   DISC_HD std::uint32_t nodes() const {
     return static_cast<std::uint32_t>(active.size() + seg_begin.size());
@@ -38,6 +41,17 @@ struct node_voxels {
   DISC_HD voxel_key at(std::uint32_t n, std::uint32_t k) const {
     return is_instance(n) ? heap[records[active[n]].voxel_begin + k]
                           : seg_keys[seg_begin[n - active.size()] + k];
+  }
+  /// A box that holds node n's voxels' cubes: the instance's record, the segment's box, or
+  /// everything when segment boxes are not given.
+  DISC_HD aabb<float> box(std::uint32_t n) const {
+    if (is_instance(n)) return records[active[n]].box;
+    if (seg_boxes.empty()) return everywhere();
+    return seg_boxes[n - active.size()];
+  }
+  DISC_HD static aabb<float> everywhere() {
+    const aabb<float> e = aabb<float>::empty();
+    return {e.max, e.min};
   }
   /// The observations behind voxel k of node n: a segment is one.
   DISC_HD std::uint16_t hits_at(std::uint32_t n, std::uint32_t k) const {
@@ -104,11 +118,24 @@ struct owner_pair_count {
   }
 };
 
-/// codes[t] = pair k (a << 32 | b) of run r's owners, in row-major order of (i, j), i < j.
+/// A pair of nodes (a < b) as one sort key, a << bits | b, with bits the node indices' width:
+/// 2 x bits radix bits where node_overlaps' a << 32 | b would take 32 + bits.
+struct pair_code {
+  int bits = 32;
+  [[nodiscard]] DISC_HD std::uint64_t encode(std::uint32_t a, std::uint32_t b) const {
+    return (std::uint64_t{a} << bits) | b;
+  }
+  [[nodiscard]] DISC_HD std::uint64_t decode(std::uint64_t c) const {
+    return ((c >> bits) << 32) | (c & ((std::uint64_t{1} << bits) - 1));
+  }
+};
+
+/// codes[t] = pair k of run r's owners, in row-major order of (i, j), i < j.
 struct owner_pair_of {
   view<std::uint32_t> run_start;
   view<const std::uint32_t> owners;
   view<std::uint64_t> codes;
+  pair_code code;
   DISC_HD void operator()(std::uint32_t r, std::uint32_t k, std::size_t t) const {
     const std::uint32_t len = run_start[r + 1] - run_start[r];
     std::uint32_t i = 0, row = len - 1;
@@ -118,7 +145,7 @@ struct owner_pair_of {
       --row;
     }
     const std::uint32_t a = owners[run_start[r] + i], b = owners[run_start[r] + i + 1 + k];
-    codes[t] = (std::uint64_t{a} << 32) | b;
+    codes[t] = code.encode(a, b);
   }
 };
 
@@ -151,14 +178,15 @@ struct scatter_item_firsts {
   }
 };
 
-/// pairs[r] and shared[r]: the code of run r of the sorted codes and its length.
+/// pairs[r] and shared[r]: the pair of run r of the sorted codes and its length.
 struct write_code_run {
   view<const std::uint64_t> codes;
   view<const std::uint32_t> start;
   view<std::uint64_t> pairs;
   view<std::uint32_t> shared;
+  pair_code code;
   DISC_HD void operator()(std::size_t r) const {
-    pairs[r] = codes[start[r]];
+    pairs[r] = code.decode(codes[start[r]]);
     shared[r] = start[r + 1] - start[r];
   }
 };
@@ -183,16 +211,18 @@ node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& 
                       pair_offsets.view());
   const std::size_t total = std::get<0>(read_each(policy, pair_offsets.view().subview(items, 1)));
   buffer<std::uint64_t, M> codes(policy, total);
+  const pair_code code{key_bits_for(nodes > 0 ? nodes - 1 : 0)};
   for_each_range_element(policy, pair_offsets.view(), total,
-                         owner_pair_of{rs, unique_owners.view(), codes.view()});
-  sort_bits(policy, codes.view(), 32 + key_bits_for(nodes));
+                         owner_pair_of{rs, unique_owners.view(), codes.view(), code});
+  sort_bits(policy, codes.view(), 2 * code.bits);
   buffer<std::uint32_t, M> start(policy, total + 1);
   node_overlaps<M> out;
   out.size = run_offsets(policy, total, is_run_head<std::uint64_t>{codes.view()}, start.view());
   out.pairs = buffer<std::uint64_t, M>(policy, out.size);
   out.shared = buffer<std::uint32_t, M>(policy, out.size);
-  for_each_index(policy, out.size,
-                 write_code_run{codes.view(), start.view(), out.pairs.view(), out.shared.view()});
+  for_each_index(
+      policy, out.size,
+      write_code_run{codes.view(), start.view(), out.pairs.view(), out.shared.view(), code});
   return out;
 }
 

@@ -27,7 +27,8 @@ struct frame_plan {
   std::size_t old_voxels = 0;      ///< the voxels of the changed instances (all leave the heap)
   std::size_t fused_targets = 0;   ///< survivors that segments other than their root join
   std::size_t merged_targets = 0;  ///< survivors that other instances merge into
-  std::uint32_t id_end = 0;        ///< every id the plan names is below it (the map's size after)
+  aabb<float> brought_box = aabb<float>::empty();  ///< holds the brought voxels' cubes
+  std::uint32_t id_end = 0;  ///< every id the plan names is below it (the map's size after)
 
   /// Radix bits that hold every id of the plan.
   [[nodiscard]] int id_bits() const { return key_bits_for(id_end > 0 ? id_end - 1 : 0); }
@@ -73,6 +74,7 @@ struct plan_census {
   std::size_t changed = 0, survivors = 0, new_roots = 0, merged = 0, associated = 0, unions = 0,
               base_voxels = 0, brought_voxels = 0, old_voxels = 0, fused_targets = 0,
               merged_targets = 0;
+  aabb<float> brought_box = aabb<float>::empty();
   DISC_HD friend plan_census operator+(plan_census x, plan_census y) {
     return {x.changed + y.changed,
             x.survivors + y.survivors,
@@ -84,7 +86,8 @@ struct plan_census {
             x.brought_voxels + y.brought_voxels,
             x.old_voxels + y.old_voxels,
             x.fused_targets + y.fused_targets,
-            x.merged_targets + y.merged_targets};
+            x.merged_targets + y.merged_targets,
+            merge(x.brought_box, y.brought_box)};
   }
 };
 
@@ -113,6 +116,7 @@ struct plan_census_of {
     out.unions = i == 0 ? unions[0] : 0;
     out.base_voxels = base ? nv.size(n) : 0;
     out.brought_voxels = c && !base ? nv.size(n) : 0;
+    if (c && !base) out.brought_box = nv.box(n);
     out.old_voxels = c && instance ? nv.size(n) : 0;
     out.fused_targets = r == n && joins[2 * i] > 0 ? 1 : 0;
     out.merged_targets = r == n && joins[2 * i + 1] > 0 ? 1 : 0;
@@ -211,6 +215,7 @@ frame_plan<M> plan_frame(const P& policy, const node_voxels& nv, const node_comp
   plan.old_voxels = c.old_voxels;
   plan.fused_targets = c.fused_targets;
   plan.merged_targets = c.merged_targets;
+  plan.brought_box = c.brought_box;
   plan.id_end = first_new + static_cast<std::uint32_t>(plan.new_instances);
   plan.nodes = buffer<std::uint32_t, M>(policy, c.changed);
   plan.survivors = buffer<std::uint32_t, M>(policy, c.survivors);

@@ -444,10 +444,9 @@ TEST_CASE("pair sort keys order pairs by survivor, then voxel", "[map][region]")
     CHECK(wide == 0);
     CHECK(misordered == 0);
   }
-  // An unknown extent, or one that leaves the ids too few bits, takes the two-sort path.
+  // An unknown extent, or a range without a 32-bit code, takes the two-sort path.
   CHECK_FALSE(pair_sort_code::of(disc::detail::node_voxels::everywhere(), voxel, 12).fits);
   CHECK_FALSE(pair_sort_code::of(box::empty(), voxel, 12).fits);
   const std::vector<key> far{key::pack(lo, lo, lo), key::pack(hi, hi, hi)};
-  CHECK_FALSE(pair_sort_code::of(cubes_of(far), voxel, 2).fits);
-  CHECK(pair_sort_code::of(cubes_of(far), voxel, 1).fits);
+  CHECK_FALSE(pair_sort_code::of(cubes_of(far), voxel, 1).fits);  // no 32-bit code
 }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <disc/core/config.hpp>
+#include <disc/core/functional.hpp>
 
 #if defined(__CUDACC__)
 #include <cooperative_groups.h>
@@ -104,24 +105,6 @@ DISC_HD void update_combined(T& obj, T v, Combine combine, Update update) {
   update(obj, v);
 }
 
-struct add_values {
-  template <class T>
-  DISC_HD T operator()(T a, T b) const {
-    return a + b;
-  }
-};
-struct min_values {
-  template <class T>
-  DISC_HD T operator()(T a, T b) const {
-    return b < a ? b : a;
-  }
-};
-struct max_values {
-  template <class T>
-  DISC_HD T operator()(T a, T b) const {
-    return a < b ? b : a;
-  }
-};
 struct fetch_add_update {
   template <class T>
   DISC_HD void operator()(T& obj, T v) const {
@@ -149,15 +132,15 @@ struct fetch_max_update {
 /// hit at once.
 template <class T>
 DISC_HD void atomic_add_combined(T& obj, T v) {
-  detail::update_combined(obj, v, detail::add_values{}, detail::fetch_add_update{});
+  detail::update_combined(obj, v, plus{}, detail::fetch_add_update{});
 }
 template <class T>
 DISC_HD void atomic_min_combined(T& obj, T v) {
-  detail::update_combined(obj, v, detail::min_values{}, detail::fetch_min_update{});
+  detail::update_combined(obj, v, minimum{}, detail::fetch_min_update{});
 }
 template <class T>
 DISC_HD void atomic_max_combined(T& obj, T v) {
-  detail::update_combined(obj, v, detail::max_values{}, detail::fetch_max_update{});
+  detail::update_combined(obj, v, maximum{}, detail::fetch_max_update{});
 }
 
 /// Atomic load and store.

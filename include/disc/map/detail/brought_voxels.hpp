@@ -10,10 +10,9 @@
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/detail/sorted_search.hpp>
 #include <disc/map/detail/plan.hpp>
+#include <disc/map/detail/region.hpp>
 #include <disc/map/instance_map.hpp>
 
-#include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <tuple>
 
@@ -181,43 +180,29 @@ struct write_pair {
   }
 };
 
-/// One radix key for a (survivor, voxel) pair: the survivor id above the voxel's row-major
-/// (x, y, z) code in a box that holds every brought voxel, which keeps the voxel keys' order.
-/// Sorting it orders the pairs by survivor, then voxel, in id bits + code bits (about 35 for a
-/// frame of a large scene) where a voxel key alone takes 64. Not `fits` when the box is unknown
-/// or the key would not fit 64 bits.
+/// One radix key for a (survivor, voxel) pair: the survivor id above the voxel's region code
+/// (row-major x, y, z in the voxel range of a box that holds every brought voxel, which keeps
+/// the voxel keys' order). Sorting it orders the pairs by survivor, then voxel, in id bits +
+/// code bits (about 32 for a frame of a large scene) where a voxel key alone takes 64. Not
+/// `fits` when the box is unknown or its range has no 32-bit code.
 struct pair_sort_code {
-  vec3<std::int32_t> lo{};
-  std::uint64_t ny = 0, nz = 0;
-  int voxel_bits = 0, bits = 64;
+  region_coder coder;
+  int bits = 64;
   bool fits = false;
 
-  /// The code for voxels whose cubes lie in `box` (one voxel of slack on every side absorbs the
-  /// rounding of its corners) and ids below 2^id_bits.
+  /// The code for voxels whose cubes make up `box` (voxel_range's reading) and ids below
+  /// 2^id_bits.
   static pair_sort_code of(const aabb<float>& box, float voxel_size, int id_bits) {
     pair_sort_code c;
     if (!is_valid(box) || !(voxel_size > 0)) return c;
-    const auto cell = [voxel_size](float v, int slack) {
-      const double k = std::floor(static_cast<double>(v) / voxel_size) + slack;
-      return static_cast<std::int32_t>(
-          std::clamp<double>(k, voxel_key::min_coordinate, voxel_key::max_coordinate));
-    };
-    c.lo = {cell(box.min.x, -1), cell(box.min.y, -1), cell(box.min.z, -1)};
-    const vec3<std::int32_t> hi{cell(box.max.x, 1), cell(box.max.y, 1), cell(box.max.z, 1)};
-    const auto extent = [](std::int32_t a, std::int32_t b) {
-      return std::uint64_t(b - a) + 1;
-    };
-    c.ny = extent(c.lo.y, hi.y);
-    c.nz = extent(c.lo.z, hi.z);
-    c.voxel_bits = key_bits_for(extent(c.lo.x, hi.x) * c.ny * c.nz - 1);
-    c.bits = id_bits + c.voxel_bits;
-    c.fits = c.bits <= 64;
+    const voxel_range r = voxel_range::of(box, voxel_size);
+    c.coder = region_coder::of({r.lo[0], r.lo[1], r.lo[2]}, {r.hi[0], r.hi[1], r.hi[2]});
+    c.bits = id_bits + c.coder.bits;
+    c.fits = c.coder.framed && c.bits <= 64;
     return c;
   }
   [[nodiscard]] DISC_HD std::uint64_t key(std::uint32_t survivor, voxel_key k) const {
-    const std::uint64_t x = std::uint32_t(k.x() - lo.x), y = std::uint32_t(k.y() - lo.y),
-                        z = std::uint32_t(k.z() - lo.z);
-    return (std::uint64_t{survivor} << voxel_bits) | ((x * ny + y) * nz + z);
+    return (std::uint64_t{survivor} << coder.bits) | coder.name(k);
   }
 };
 

@@ -278,7 +278,15 @@ TEST_CASE("dbscan's union rounds agree in both thread layouts", "[cluster]") {
       offsets.size() - 1, census, disc::detail::dbscan_cell_side(eps));
   disc::buffer<std::uint8_t, disc::host_memory> core(policy, pts.size()),
       sorted(policy, pts.size());
-  disc::detail::dbscan_core_flags(policy, grid.ref(), eps2, 5, core.view(), sorted.view());
+  std::vector<std::vector<std::uint8_t>> flags;
+  for (bool per_column : {true, false}) {  // the host layout last: its flags are used below
+    disc::detail::dbscan_core_flags(policy, grid.ref(), eps2, 5, core.view(), sorted.view(),
+                                    per_column);
+    flags.push_back(disc::to_host(policy, core));
+    flags.push_back(disc::to_host(policy, sorted));
+  }
+  CHECK(flags[0] == flags[2]);
+  CHECK(flags[1] == flags[3]);
   std::vector<std::vector<std::uint32_t>> parents;
   for (bool per_column : {false, true}) {
     disc::buffer<std::uint32_t, disc::host_memory> parent(policy, pts.size());
@@ -302,6 +310,26 @@ TEST_CASE("dbscan's union rounds agree in both thread layouts", "[cluster]") {
   for (std::size_t i = 0; i < pts.size(); ++i)
     bad += parents[1][i] != root(want, i);
   CHECK(bad == 0);
+  // Border labels in both layouts, from the core labels of the components; at 12 points the
+  // strips' edges are borders.
+  disc::detail::dbscan_core_flags(policy, grid.ref(), eps2, 12, core.view(), sorted.view());
+  flags[0] = disc::to_host(policy, core);
+  disc::buffer<std::uint32_t, disc::host_memory> parent(policy, pts.size()),
+      rank(policy, pts.size() + 1);
+  disc::detail::dbscan_unite_cores(policy, grid.ref(), eps2, sorted.view(), off.view(),
+                                   parent.view());
+  disc::buffer<std::int32_t, disc::host_memory> cluster_offset(policy, offsets.size());
+  std::vector<std::vector<std::int32_t>> labels;
+  for (bool per_column : {false, true}) {
+    disc::buffer<std::int32_t, disc::host_memory> l(policy, pts.size());
+    disc::detail::dbscan_number(policy, parent.view(), core.view(), seg.view(), off.view(),
+                                rank.view(), cluster_offset.view(), l.view());
+    disc::detail::dbscan_borders(policy, grid.ref(), eps2, sorted.view(), l.view(), per_column);
+    labels.push_back(disc::to_host(policy, l));
+  }
+  CHECK(labels[0] == labels[1]);
+  CHECK(std::count_if(labels[0].begin(), labels[0].end(), [](std::int32_t l) { return l >= 0; })
+        > std::count(flags[0].begin(), flags[0].end(), std::uint8_t{1}));  // borders were labelled
 }
 
 TEMPLATE_TEST_CASE("dbscan boundaries: distance == eps, duplicates, min_points 1", "[cluster]",

@@ -269,7 +269,7 @@ TEMPLATE_TEST_CASE("low-bit radix sorts match std::stable_sort on keys that fit"
       std::iota(values.begin(), values.end(), 0u);
       auto k = disc::to_buffer(policy, keys);
       auto v = disc::to_buffer(policy, values);
-      disc::detail::sort_by_key_bits(policy, k.view(), v.view(), bits);
+      disc::detail::sort_by_key_bits(policy, k, v, bits);
       std::vector<std::uint32_t> want(n);
       std::iota(want.begin(), want.end(), 0u);
       std::stable_sort(want.begin(), want.end(),
@@ -286,7 +286,7 @@ TEMPLATE_TEST_CASE("low-bit radix sorts match std::stable_sort on keys that fit"
       for (std::size_t i = 0; i < n; ++i)
         small[i] = static_cast<std::uint32_t>(keys[i]) & mask;
       auto s = disc::to_buffer(policy, small);
-      disc::detail::sort_bits(policy, s.view(), small_bits);
+      disc::detail::sort_bits(policy, s, small_bits);
       std::sort(small.begin(), small.end());
       REQUIRE(disc::to_host(policy, s) == small);
     }

@@ -14,6 +14,7 @@
 #include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <memory_resource>
 #include <string>
@@ -144,6 +145,17 @@ struct stream_block_key {
   auto operator<=>(const stream_block_key&) const = default;
 };
 
+struct stream_block_key_hash {
+  std::size_t operator()(const stream_block_key& k) const noexcept {
+    std::size_t h = std::hash<const void*>{}(k.stream);
+    const auto mix = [&h](std::size_t v) { h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2); };
+    mix(k.thread);
+    mix(static_cast<std::size_t>(k.device));
+    mix(k.bytes);
+    return h;
+  }
+};
+
 inline std::uint64_t thread_number() {
   static std::atomic<std::uint64_t> next{1};
   thread_local const std::uint64_t number = next.fetch_add(1, std::memory_order_relaxed);
@@ -269,7 +281,7 @@ class caching_device_resource final : public device_memory_resource {
     if (!cache_.put(k, p, k.bytes)) upstream_->deallocate(p, k.bytes, stream);
   }
 
-  detail::block_cache<key> cache_;
+  detail::block_cache<key, detail::stream_block_key_hash> cache_;
   device_memory_resource* upstream_;
   options options_;
 };

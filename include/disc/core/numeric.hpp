@@ -64,7 +64,7 @@ void inclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, Op op = {}) {
   if constexpr (is_cuda_policy_v<P>) {
     using V = detail::value_of<decltype(in.begin())>;
     using T = std::decay_t<std::invoke_result_t<Op&, V, V>>;
-    if (detail::single_block_fits<T>(in.size()))
+    if (detail::single_block_scan_fits<T>(in.size()))
       return detail::single_block_scan<false>(policy.stream(), "disc::inclusive_scan", in.begin(),
                                               out.begin(), in.size(), T{}, op);
   }
@@ -83,7 +83,7 @@ void exclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, T init, Op op =
   if (in.empty()) return;
 #if DISC_HAS_CUDA
   if constexpr (is_cuda_policy_v<P>) {
-    if (detail::single_block_fits<T>(in.size()))
+    if (detail::single_block_scan_fits<T>(in.size()))
       return detail::single_block_scan<true>(policy.stream(), "disc::exclusive_scan", in.begin(),
                                              out.begin(), in.size(), init, op);
   }

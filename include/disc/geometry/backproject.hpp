@@ -191,7 +191,7 @@ segment_points<memory_space_t<P>> backproject_counted(const P& policy, const pin
     detail::select_indices_known(policy, hw, r.pixel.view(), has_depth_point{el, depth, 0});
     for_each_index(policy, counts.valid, write_pixel_segment{el, keys.view(), r.pixel.view()});
     // stable: pixel order within a segment; one radix pass for up to 255 segments
-    detail::sort_by_key_bits(policy, keys.view(), r.pixel.view(), detail::key_bits_for(segments));
+    detail::sort_by_key_bits(policy, keys, r.pixel, detail::key_bits_for(segments));
   } else {
     select_binary(policy, el, depth, elements, keys.view(), r.pixel.view());
   }

@@ -13,6 +13,7 @@
 #include <disc/core/numeric.hpp>
 #include <disc/geometry/frame.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -110,13 +111,23 @@ DISC_HD inline void flush_run(view<mask_stats> out, std::int64_t k, const mask_s
   atomic_max_combined(s.v_max, a.v_max);
 }
 
-/// The statistics pass over chunks of 32 (mask, pixel) elements; counts out-of-range labels.
+/// The statistics pass over chunks of (mask, pixel) elements; counts out-of-range labels.
 struct mask_stats_kernel {
-  static constexpr std::size_t chunk = 32;
   frame_masks masks;
   depth_view depth;
   view<mask_stats> out;
   view<std::uint32_t> bad_labels;
+  std::size_t chunk;
+
+  /// Long chunks keep a host thread's atomics few. On a GPU, one thread's serial chain of
+  /// dependent loads is what a chunk costs, and a label image's chunks of 32 were too few threads
+  /// to hide them (65 us of a 640x480 frame, on the frame's critical path): there, chunks shrink
+  /// until some 2^17 threads run, and the warp combines the flushes of a mask's chunks.
+  template <class P>
+  static std::size_t chunk_for(std::size_t elements) {
+    if constexpr (!is_cuda_policy_v<P>) return 32;
+    return std::clamp<std::size_t>(elements >> 17, 1, 32);
+  }
 
   DISC_HD void operator()(std::size_t c) const {
     const std::size_t n = masks.element_count(), begin = c * chunk;
@@ -159,8 +170,9 @@ buffer<mask_stats, memory_space_t<P>> mask_stats_counting(const P& policy, const
   fill(policy, stats, mask_stats{});
   fill(policy, bad, 0u);
   const std::size_t n = masks.element_count();
-  const std::size_t chunks = (n + mask_stats_kernel::chunk - 1) / mask_stats_kernel::chunk;
-  for_each_index(policy, chunks, mask_stats_kernel{masks, depth, stats.view(), bad});
+  const std::size_t chunk = mask_stats_kernel::chunk_for<P>(n);
+  for_each_index(policy, (n + chunk - 1) / chunk,
+                 mask_stats_kernel{masks, depth, stats.view(), bad, chunk});
   return stats;
 }
 

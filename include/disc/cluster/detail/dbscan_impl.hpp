@@ -12,36 +12,60 @@
 
 namespace disc::detail {
 
-/// Writes core[order[j]] = sorted_core[j] = 1 when sorted point j has at least min_points points
-/// within eps (itself included); counting stops at min_points.
-struct write_core_flag {
+/// Task t of column_split: counts[t] = the points within eps of sorted point split.point(t) in
+/// the task's columns, counted up to min_points.
+struct count_column_neighbours {
   grid_ref g;
   double eps2;
   std::uint32_t min_points;
-  view<std::uint8_t> core, sorted_core;
-  DISC_HD void operator()(std::size_t j) const {
+  view<std::uint32_t> counts;
+  column_split split;
+  DISC_HD void operator()(std::size_t t) const {
+    const std::uint32_t j = split.point(t);
     const vec3f p = g.points[j];
     std::uint32_t count = 0;
-    for (int c = 0; c < 9 && count < min_points; ++c) {
+    for (int c = split.first(t), end = split.last(t, 9); c < end && count < min_points; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
-      for (std::uint32_t k = b; k < e && count < min_points; ++k) {
+      for (std::uint32_t k = b; k < e && count < min_points; ++k)
         count += within_eps(p, g.points[k], eps2) ? 1u : 0u;
-      }
     }
+    counts[t] = count;
+  }
+};
+
+/// core[order[j]] = sorted_core[j] = whether sorted point j's tasks counted min_points.
+struct write_core_flag {
+  view<const std::uint32_t> order, counts;
+  std::uint32_t tasks, min_points;
+  view<std::uint8_t> core, sorted_core;
+  DISC_HD void operator()(std::size_t j) const {
+    std::uint64_t count = 0;
+    for (std::uint32_t t = 0; t < tasks; ++t)
+      count += counts[j * tasks + t];
     const std::uint8_t is_core = count >= min_points ? 1 : 0;
-    core[g.order[j]] = is_core;
+    core[order[j]] = is_core;
     sorted_core[j] = is_core;
   }
 };
 
 /// core[order[j]] = sorted_core[j] = 1 when sorted point j has at least min_points points within
 /// eps (itself included). Counting stops at min_points. The sorted copy keeps the neighbour loops
-/// below reading flags in the order they visit points.
-template <class P>
+/// below reading flags in the order they visit points. `per_column` picks the thread layout of
+/// column_split: on a GPU, one thread a point left the sparse points' full scans of nine columns
+/// to a few long threads that the frame's front end waited for (34 us on an H200).
+template <class P, class M = memory_space_t<P>>
 void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t min_points,
-                       view<std::uint8_t> core, view<std::uint8_t> sorted_core) {
-  for_each_index(policy, g.points.size(), write_core_flag{g, eps2, min_points, core, sorted_core});
+                       view<std::uint8_t> core, view<std::uint8_t> sorted_core,
+                       bool per_column = is_cuda_policy_v<P>) {
+  const std::size_t n = g.points.size();
+  const column_split split{per_column ? 9u : 1u};
+  buffer<std::uint32_t, M> counts(policy, n * split.tasks);
+  for_each_index(policy, counts.size(),
+                 count_column_neighbours{g, eps2, min_points, counts.view(), split});
+  for_each_index(policy, n,
+                 write_core_flag{g.order, counts.view(), split.tasks, min_points, core,
+                                 sorted_core});
 }
 
 /// Writes rank[i] = 1 where point i (< n) is a core point and its component's root.
@@ -91,36 +115,62 @@ void dbscan_number(const P& policy, view<const std::uint32_t> parent, view<const
                    index_loop{n, write_core_label{core, rank, parent, seg, offsets, labels}});
 }
 
-/// Writes border sorted point j's label: the smallest among the core points within eps, or -1.
-struct write_border_label {
+/// Task t of column_split, for a border sorted point j = split.point(t): best[t] = the smallest
+/// label among the core points within eps in the task's columns (int32 max for none).
+struct border_label_part {
   grid_ref g;
   double eps2;
   view<const std::uint8_t> sorted_core;
-  view<std::int32_t> labels;
-  DISC_HD void operator()(std::size_t j) const {
+  view<const std::int32_t> labels;
+  view<std::int32_t> best;
+  column_split split;
+  DISC_HD void operator()(std::size_t t) const {
+    const std::uint32_t j = split.point(t);
     if (sorted_core[j]) return;
-    const std::uint32_t i = g.order[j];
     const vec3f p = g.points[j];
-    std::int32_t best = std::numeric_limits<std::int32_t>::max();
-    for (int c = 0; c < 9; ++c) {
+    std::int32_t m = std::numeric_limits<std::int32_t>::max();
+    for (int c = split.first(t), end = split.last(t, 9); c < end; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
       // The distance first: it reads the sorted points in order, the label a scattered load.
       for (std::uint32_t k = b; k < e; ++k)
         if (sorted_core[k] && within_eps(p, g.points[k], eps2)) {
           const std::int32_t l = labels[g.order[k]];
-          best = l < best ? l : best;
+          m = l < m ? l : m;
         }
     }
-    labels[i] = best == std::numeric_limits<std::int32_t>::max() ? -1 : best;
+    best[t] = m;
   }
 };
 
-/// A border point takes the smallest cluster id among the core points within eps of it.
-template <class P>
+/// Writes border sorted point j's label: the smallest of its tasks' labels, or -1.
+struct write_border_label {
+  view<const std::uint32_t> order;
+  view<const std::uint8_t> sorted_core;
+  view<const std::int32_t> best;
+  std::uint32_t tasks;
+  view<std::int32_t> labels;
+  DISC_HD void operator()(std::size_t j) const {
+    if (sorted_core[j]) return;
+    std::int32_t m = std::numeric_limits<std::int32_t>::max();
+    for (std::uint32_t t = 0; t < tasks; ++t)
+      m = best[j * tasks + t] < m ? best[j * tasks + t] : m;
+    labels[order[j]] = m == std::numeric_limits<std::int32_t>::max() ? -1 : m;
+  }
+};
+
+/// A border point takes the smallest cluster id among the core points within eps of it; the
+/// thread layout as dbscan_core_flags (on a GPU border points were a few long threads too).
+template <class P, class M = memory_space_t<P>>
 void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::uint8_t> sorted_core,
-                    view<std::int32_t> labels) {
-  for_each_index(policy, g.points.size(), write_border_label{g, eps2, sorted_core, labels});
+                    view<std::int32_t> labels, bool per_column = is_cuda_policy_v<P>) {
+  const std::size_t n = g.points.size();
+  const column_split split{per_column ? 9u : 1u};
+  buffer<std::int32_t, M> best(policy, n * split.tasks);
+  for_each_index(policy, best.size(),
+                 border_label_part{g, eps2, sorted_core, labels, best.view(), split});
+  for_each_index(policy, n, write_border_label{g.order, sorted_core, best.view(), split.tasks,
+                                               labels});
 }
 
 /// The per-segment summary outputs (see dbscan_result).

@@ -188,7 +188,7 @@ struct write_cell_key_bits {
 template <class P, class M>
 void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
                               view<const std::uint32_t> seg, std::size_t n_segments,
-                              const dbscan_census& c, double side, view<std::uint32_t> ids) {
+                              const dbscan_census& c, double side, buffer<std::uint32_t, M>& ids) {
   const std::size_t n = points.size();
   const std::uint64_t ny = std::uint64_t(c.hi.y - c.lo.y + 1),
                       nz = std::uint64_t(c.hi.z - c.lo.z + 1);
@@ -197,18 +197,18 @@ void sort_by_segment_and_cell(const P& policy, view<const vec3f> points,
   const int seg_bits = std::bit_width(std::uint64_t(n_segments) - 1);
   buffer<std::uint64_t, M> keys(policy, n);
   if (cell_bits + seg_bits <= 64) {
-    for_each_indices(policy, sequence_loop(ids, std::uint32_t{0}),
+    for_each_indices(policy, sequence_loop(ids.view(), std::uint32_t{0}),
                      index_loop{n, write_segment_cell_code{points, side, c.lo, ny, nz, cell_bits,
                                                            seg, keys.view()}});
-    sort_values_by_key_bits(policy, keys.view(), ids, std::max(1, cell_bits + seg_bits));
+    sort_by_key_bits(policy, keys, ids, std::max(1, cell_bits + seg_bits));
     return;
   }
-  for_each_indices(policy, sequence_loop(ids, std::uint32_t{0}),
+  for_each_indices(policy, sequence_loop(ids.view(), std::uint32_t{0}),
                    index_loop{n, write_cell_key_bits{points, side, keys.view()}});
   sort_by_key(policy, keys, ids);
   buffer<std::uint32_t, M> seg_keys(policy, n);
   gather(policy, ids, seg, seg_keys);
-  sort_values_by_key_bits(policy, seg_keys.view(), ids, key_bits_for(n_segments - 1));
+  sort_by_key_bits(policy, seg_keys, ids, key_bits_for(n_segments - 1));
 }
 
 /// Sorted point j of the grid: its point, segment and cell key, and head[j] = 1 where j > 0
@@ -292,7 +292,7 @@ sorted_grid<M> build_grid(const P& policy, view<const vec3f> points, view<const 
                    {},
                    {},
                    {}};
-  sort_by_segment_and_cell<P, M>(policy, points, seg, n_segments, c, side, g.order.view());
+  sort_by_segment_and_cell<P, M>(policy, points, seg, n_segments, c, side, g.order);
   buffer<std::uint32_t, M> segment(policy, n);
   buffer<std::uint64_t, M> key(policy, n);
   const auto ss = segment.view();

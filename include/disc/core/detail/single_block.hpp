@@ -38,6 +38,16 @@ constexpr bool single_block_fits(std::size_t n) {
   return n <= single_block_limit && sizeof(T) <= 16 && std::is_trivially_copyable_v<T>;
 }
 
+/// Scans take the one-block path up to two tiles only: a thread's blocked loads are not
+/// coalesced, and at four tiles one block took 15.9 us where CUB's two launches took 8.9
+/// (docs/benchmarks.md, session 22); DBSCAN's numbering waited for two such scans a frame.
+inline constexpr std::size_t single_block_scan_limit = 2 * single_block_tile;
+
+template <class T>
+constexpr bool single_block_scan_fits(std::size_t n) {
+  return n <= single_block_scan_limit && single_block_fits<T>(n);
+}
+
 /// The scan of [in, in + n) into out (which may be in), in tiles of one block. Exclusive scans
 /// start from init; inclusive ones ignore it. Padding past n repeats in[n - 1]: it only reaches
 /// outputs past n and the last tile's aggregate, neither of which is used.

@@ -16,6 +16,7 @@
 #include <concepts>
 #include <cstdint>
 #include <string_view>
+#include <utility>
 
 #if DISC_HAS_CUDA
 #include <cub/device/device_radix_sort.cuh>
@@ -28,94 +29,73 @@ constexpr int key_bits_for(std::uint64_t max_key) {
   return std::max(1, static_cast<int>(std::bit_width(max_key)));
 }
 
+// The sorts take whole buffers: on CUDA, CUB leaves the result in its alternate buffer after an
+// odd number of passes (and always from its single-tile path, which small sorts take), and the
+// alternate then takes the buffer's place. That is a swap where a device-to-device copy was: a
+// frame made some fifteen of them. So views of a sorted buffer taken before the sort are stale.
+
 template <std::unsigned_integral K, class V>
-void sort_by_key_bits(const host& policy, view<K> keys, view<V> values, int) {
-  sort_by_key(policy, keys, values);
+void sort_by_key_bits(const host& policy, buffer<K, host_memory>& keys,
+                      buffer<V, host_memory>& values, int) {
+  sort_by_key(policy, keys.view(), values.view());
 }
 
 template <std::unsigned_integral K>
-void sort_bits(const host& policy, view<K> keys, int) {
-  sort(policy, keys);
-}
-
-/// sort_by_key_bits for a caller that needs only the values in key order: the keys are scratch,
-/// left in an unspecified order (on CUDA a sort of an odd number of passes copies back only the
-/// values).
-template <std::unsigned_integral K, class V>
-void sort_values_by_key_bits(const host& policy, view<K> keys, view<V> values, int bits) {
-  sort_by_key_bits(policy, keys, values, bits);
+void sort_bits(const host& policy, buffer<K, host_memory>& keys, int) {
+  sort(policy, keys.view());
 }
 
 #if DISC_HAS_CUDA
 /// Runs `run(temp, temp_bytes)` (a CUB radix sort over double buffers) with its temporaries from
-/// the policy's memory, then copies each buffer whose result landed in its alternate back.
-template <class Run, class... Buffers>
-void cub_radix_sort(const cuda& policy, std::string_view call, Run run, Buffers&... b) {
+/// the policy's memory.
+template <class Run>
+void cub_radix_sort(const cuda& policy, std::string_view call, Run run) {
   constexpr std::string_view where = "disc::detail::sort_bits";
   std::size_t temp_bytes = 0;
   check_cuda(run(nullptr, temp_bytes), where, call);
   buffer<unsigned char, device_memory> temp(policy, temp_bytes);
   check_cuda(run(temp.data(), temp_bytes), where, call);
-  auto copy_back = [&](auto& d) {
-    if (d.db.selector == 0 || d.bytes == 0) return;
-    check_cuda(cudaMemcpyAsync(d.db.d_buffers[0], d.db.d_buffers[1], d.bytes,
-                               cudaMemcpyDeviceToDevice, policy.stream()),
-               where, "cudaMemcpyAsync");
-  };
-  (copy_back(b), ...);
 }
 
-/// A CUB double buffer over `data` and a fresh alternate of the same size.
+/// A CUB double buffer over a buffer's storage and a fresh alternate of its size; `settle` leaves
+/// the buffer owning whichever of the two holds the result.
 template <class T>
 struct double_buffer {
+  buffer<T, device_memory>& data;
   buffer<T, device_memory> alternate;
   cub::DoubleBuffer<T> db;
-  std::size_t bytes;
-  double_buffer(const cuda& policy, view<T> data)
-      : alternate(policy, data.size()),
-        db(data.data(), alternate.data()),
-        bytes(data.size() * sizeof(T)) {}
+  double_buffer(const cuda& policy, buffer<T, device_memory>& d)
+      : data(d), alternate(policy, d.size()), db(d.data(), alternate.data()) {}
+  void settle() {
+    if (db.selector != 0) std::swap(data, alternate);
+  }
 };
 
-/// The CUB pair sort behind sort_by_key_bits; copies the keys back too when `keep_keys`.
 template <std::unsigned_integral K, class V>
-void cub_sort_pairs(const cuda& policy, view<K> keys, view<V> values, int bits, bool keep_keys) {
+void sort_by_key_bits(const cuda& policy, buffer<K, device_memory>& keys,
+                      buffer<V, device_memory>& values, int bits) {
   require_equal_sizes(keys.size(), values.size(), "disc::detail::sort_by_key_bits", "keys",
                       "values");
   if (keys.size() < 2) return;
   double_buffer<K> k(policy, keys);
   double_buffer<V> v(policy, values);
-  if (!keep_keys) k.bytes = 0;  // nothing to copy back
-  cub_radix_sort(
-      policy, "cub::DeviceRadixSort::SortPairs",
-      [&](void* temp, std::size_t& bytes) {
-        return cub::DeviceRadixSort::SortPairs(temp, bytes, k.db, v.db, keys.size(), 0, bits,
-                                               policy.stream());
-      },
-      k, v);
-}
-
-template <std::unsigned_integral K, class V>
-void sort_by_key_bits(const cuda& policy, view<K> keys, view<V> values, int bits) {
-  cub_sort_pairs(policy, keys, values, bits, true);
-}
-
-template <std::unsigned_integral K, class V>
-void sort_values_by_key_bits(const cuda& policy, view<K> keys, view<V> values, int bits) {
-  cub_sort_pairs(policy, keys, values, bits, false);
+  cub_radix_sort(policy, "cub::DeviceRadixSort::SortPairs", [&](void* temp, std::size_t& bytes) {
+    return cub::DeviceRadixSort::SortPairs(temp, bytes, k.db, v.db, keys.size(), 0, bits,
+                                           policy.stream());
+  });
+  k.settle();
+  v.settle();
 }
 
 template <std::unsigned_integral K>
-void sort_bits(const cuda& policy, view<K> keys, int bits) {
+void sort_bits(const cuda& policy, buffer<K, device_memory>& keys, int bits) {
   if (keys.size() < 2) return;
   double_buffer<K> k(policy, keys);
-  cub_radix_sort(
-      policy, "cub::DeviceRadixSort::SortKeys",
-      [&](void* temp, std::size_t& bytes) {
-        return cub::DeviceRadixSort::SortKeys(temp, bytes, k.db, keys.size(), 0, bits,
-                                              policy.stream());
-      },
-      k);
+  cub_radix_sort(policy, "cub::DeviceRadixSort::SortKeys", [&](void* temp, std::size_t& bytes) {
+    return cub::DeviceRadixSort::SortKeys(temp, bytes, k.db, keys.size(), 0, bits,
+                                          policy.stream());
+  });
+  k.settle();
 }
 #endif
 

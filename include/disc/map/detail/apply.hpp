@@ -183,7 +183,7 @@ buffer<std::uint32_t, M> touched_ids(const P& policy, const node_voxels& nv,
   for_each_indices(policy, copy_loop(survivors, ids.view().first(r)),
                    index_loop{nm, instance_id_at{ids.view().subview(r, nm), nv.active,
                                                  plan.nodes.view(), plan.merged_at.view()}});
-  sort_bits(policy, ids.view(), plan.id_bits());
+  sort_bits(policy, ids, plan.id_bits());
   return ids;
 }
 

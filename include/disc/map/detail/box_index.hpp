@@ -16,6 +16,7 @@
 #include <disc/map/instance_map.hpp>
 #include <disc/spatial/lbvh.hpp>
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -90,7 +91,7 @@ buffer<std::uint32_t, M> indexable_union(const P& policy, view<const instance_re
   buffer<std::uint32_t, M> all(policy, a.size() + b.size());
   for_each_indices(policy, copy_loop(a.view(), all.view().first(a.size())),
                    copy_loop(b, all.view().subview(a.size(), b.size())));
-  sort_bits(policy, all.view(), key_bits_for(rec.size()));
+  sort_bits(policy, all, key_bits_for(rec.size()));
   all = unique_sorted(policy, all);
   buffer<std::uint32_t, M> out(policy, all.size());
   const std::size_t n = copy_if(policy, all, out, is_indexable{rec});
@@ -115,26 +116,18 @@ buffer<aabb<float>, M> boxes_of(const P& policy, view<const instance_record> rec
   return boxes;
 }
 
-/// counts[t] = the hits of work item t (box_levels_ref::items), 0 for the entry past the last.
-struct count_candidates {
+/// Appends the hits of work item t as id << 32 | query at hits[cursor[0]++] while they fit; the
+/// cursor counts them all. Their order varies from run to run; the caller sorts them.
+struct append_candidates {
   box_levels_ref r;
-  view<std::uint32_t> counts;
-  DISC_HD void operator()(std::size_t t) const {
-    std::uint32_t count = 0;
-    if (t < r.items()) r.visit(t, [&](std::uint32_t) { ++count; });
-    counts[t] = count;
-  }
-};
-
-/// Writes the hits of work item t as id << 32 | query from hits[offsets[t]] on.
-struct emit_candidates {
-  box_levels_ref r;
-  view<std::uint32_t> offsets;
+  view<std::uint32_t> cursor;
   view<std::uint64_t> hits;
   DISC_HD void operator()(std::size_t t) const {
-    std::uint32_t at = offsets[t];
     const std::uint64_t q = r.query_of(t);
-    r.visit(t, [&](std::uint32_t id) { hits[at++] = std::uint64_t{id} << 32 | q; });
+    r.visit(t, [&](std::uint32_t id) {
+      const std::uint32_t at = atomic_fetch_add(cursor[0], 1u);
+      if (at < hits.size()) hits[at] = std::uint64_t{id} << 32 | q;
+    });
   }
 };
 
@@ -179,7 +172,8 @@ class box_index {
 
   /// The (instance, query) pairs of every alive instance whose current box, grown by margin,
   /// meets a query box, and those instances. Two waits for the device: the hits' count and the
-  /// distinct counts (deduplication and the instances share one scan).
+  /// distinct counts (deduplication and the instances share one scan); three when the hits
+  /// outgrow twice the last call's.
   template <policy_for<M> P>
   candidate_set<M> candidates(const P& policy, view<const instance_record> rec,
                               view<const aabb<float>> queries, float margin) const {
@@ -207,7 +201,7 @@ class box_index {
     for_each_indices(policy, copy_loop(pending_.view(), next.view().first(pending_.size())),
                      copy_loop(ids, next.view().subview(pending_.size(), ids.size())));
     if (next.size() > base) {
-      sort_bits(policy, next.view(), key_bits_for(rec.size()));
+      sort_bits(policy, next, key_bits_for(rec.size()));
       next = unique_sorted(policy, next);
     }
     if (next.size() > base)
@@ -253,23 +247,48 @@ class box_index {
 
  private:
   /// Every (instance, query) hit of the levels, sorted; an instance in two levels hits twice.
+  /// One search appends the hits into room for twice the last call's (a search that counted
+  /// them first, then wrote them, kept the frame's front end waiting for both): a second one
+  /// runs only when they did not fit.
   template <policy_for<M> P>
   buffer<std::uint64_t, M> sorted_hits(const P& policy, view<const instance_record> rec,
                                        view<const aabb<float>> queries, float margin) const {
     box_levels_ref r = ref(rec, queries, margin);
     // Parts pay off where threads are many and a warp waits for its longest search.
     r.part_bits = is_cuda_policy_v<P> ? 5 : 0;
-    const std::size_t items = r.items();
-    buffer<std::uint32_t, M> offsets(policy, items + 1);
-    auto ov = offsets.view();
-    for_each_index(policy, items + 1, count_candidates{r, ov});
-    exclusive_scan(policy, offsets, offsets, std::uint32_t{0});
-    const std::size_t total = to_host(policy, offsets.view().subview(items, 1))[0];
-    buffer<std::uint64_t, M> hits(policy, total);
-    for_each_index(policy, items, emit_candidates{r, ov, hits.view()});
-    sort_bits(policy, hits.view(), 32 + key_bits_for(rec.size()));  // ids below rec.size()
+    buffer<std::uint32_t, M> cursor(policy, 1);
+    buffer<std::uint64_t, M> hits(policy, hit_room_.get());
+    const auto search = [&] {
+      fill(policy, cursor, 0u);
+      for_each_index(policy, r.items(), append_candidates{r, cursor.view(), hits.view()});
+      return std::size_t{std::get<0>(read_each(policy, cursor.view()))};
+    };
+    std::size_t total = search();
+    if (total > hits.size()) {
+      hits = buffer<std::uint64_t, M>(policy, total);
+      total = search();
+    }
+    hits.resize(policy, total);
+    hit_room_.set(2 * total);
+    sort_bits(policy, hits, 32 + key_bits_for(rec.size()));  // ids below rec.size()
     return hits;
   }
+
+  /// The room sorted_hits gives its hits; only a sizing guess, so relaxed.
+  class size_hint {
+   public:
+    size_hint() = default;
+    size_hint(const size_hint& o) noexcept : n_(o.get()) {}
+    size_hint& operator=(const size_hint& o) noexcept {
+      set(o.get());
+      return *this;
+    }
+    [[nodiscard]] std::size_t get() const noexcept { return n_.load(std::memory_order_relaxed); }
+    void set(std::size_t n) const noexcept { n_.store(n, std::memory_order_relaxed); }
+
+   private:
+    mutable std::atomic<std::size_t> n_{0};
+  };
 
   struct level {
     lbvh<float, M> tree;
@@ -323,6 +342,7 @@ class box_index {
   }
 
   std::vector<level> levels_;
+  size_hint hit_room_;
   buffer<std::uint32_t, M> pending_;
 };
 

@@ -229,14 +229,14 @@ buffer<std::uint32_t, M> pair_order(const P& policy, const survivor_voxels<M>& v
   buffer<std::uint32_t, M> order(policy, n);
   if (code.fits) {
     for_each_index(policy, n, write_pair_sort_key{code, v.keys, v.surv, keys.view(), order.view()});
-    sort_values_by_key_bits(policy, keys.view(), order.view(), code.bits);
+    sort_by_key_bits(policy, keys, order, code.bits);
     return order;
   }
   buffer<std::uint32_t, M> surv(policy, n);
   for_each_indices(policy, copy_loop(v.keys, keys), sequence_loop(order, 0u));
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
-  sort_values_by_key_bits(policy, surv.view(), order.view(), id_bits);
+  sort_by_key_bits(policy, surv, order, id_bits);
   return order;
 }
 

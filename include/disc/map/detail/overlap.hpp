@@ -214,7 +214,7 @@ node_overlaps<M> overlap_pairs(const P& policy, const buffer<std::uint64_t, M>& 
   const pair_code code{key_bits_for(nodes > 0 ? nodes - 1 : 0)};
   for_each_range_element(policy, pair_offsets.view(), total,
                          owner_pair_of{rs, unique_owners.view(), codes.view(), code});
-  sort_bits(policy, codes.view(), 2 * code.bits);
+  sort_bits(policy, codes, 2 * code.bits);
   buffer<std::uint32_t, M> start(policy, total + 1);
   node_overlaps<M> out;
   out.size = run_offsets(policy, total, is_run_head<std::uint64_t>{codes.view()}, start.view());

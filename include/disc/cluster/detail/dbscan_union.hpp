@@ -4,9 +4,10 @@
 // Uniting every pair of core neighbours makes tens of thousands of threads CAS and halve paths
 // on the few roots of a frame's large components; those same-address atomics, not the neighbour
 // scan, were 90 % of the pass on an H200. So the pairs are taken in three rounds:
-//   1. each core point links to the last two core points within eps before it in its own cell,
-//      and the first two core points of each cell link to one core point within eps in each
-//      neighbouring cell: a sparse subgraph whose components already span most surfaces;
+//   1. each core point hooks under the first core point within eps before it in its own cell
+//      (a plain store of its own parent: the forest needs no atomics), then the first two core
+//      points of each cell link to one core point within eps in each neighbouring cell: a
+//      sparse subgraph whose components already span most surfaces;
 //   2. per segment, the most common root among 64 evenly spaced points is that segment's
 //      largest component, and its points are skipped;
 //   3. every other core point unites with all its core neighbours within eps.
@@ -34,13 +35,34 @@ struct column_split {
   DISC_HD int last(std::size_t t, int all) const { return tasks == 1 ? all : first(t) + 1; }
 };
 
-/// Round 1 over tasks c < 10 of sorted point j: task 9 links core point j to the last `links`
-/// core points within eps before it in its cell; task c < 9, for the first `reps` points of a
-/// cell, links it to the first core point within eps in column c outside its own cell (column 4
-/// holds the z-1, z and z+1 cells).
+/// Round 1's forest, one thread per sorted point: parent[j] = the first core point within eps
+/// before core point j in its cell, else j. Each thread writes its own entry only, and to a
+/// smaller index (union_find.hpp's invariant), so no atomics: uniting the cells' points pairwise
+/// had thousands of threads CAS on a frame's few large roots. Most cells become stars.
+struct hook_in_cell {
+  grid_ref g;
+  double eps2;
+  view<const std::uint8_t> sorted_core;
+  view<std::uint32_t> parent;
+  DISC_HD void operator()(std::size_t t) const {
+    const auto j = static_cast<std::uint32_t>(t);
+    std::uint32_t to = j;
+    if (sorted_core[j]) {
+      const vec3f p = g.points[j];
+      for (std::uint32_t k = g.cell_start[g.cell_of[j]]; k < j; ++k)
+        if (sorted_core[k] && within_eps(p, g.points[k], eps2)) {
+          to = k;
+          break;
+        }
+    }
+    parent[j] = to;
+  }
+};
+
+/// Round 1's links between cells, over columns c < 9 of sorted point j: the first `reps` core
+/// points of a cell link to the first core point within eps in column c outside their cell
+/// (column 4 holds the z-1, z and z+1 cells).
 struct link_sparse_neighbours {
-  static constexpr int tasks = 10;
-  static constexpr int links = 2;
   static constexpr std::uint32_t reps = 2;
   grid_ref g;
   double eps2;
@@ -57,26 +79,13 @@ struct link_sparse_neighbours {
     }
     return false;
   }
-  DISC_HD void link_in_cell(std::uint32_t j, vec3f p, std::uint32_t cb) const {
-    int done = 0;
-    for (std::uint32_t k = j; k > cb && done < links; --k) {
-      if (sorted_core[k - 1] && within_eps(p, g.points[k - 1], eps2)) {
-        uf_unite(parent, j, k - 1);
-        ++done;
-      }
-    }
-  }
   DISC_HD void operator()(std::size_t t) const {
     const std::uint32_t j = split.point(t);
     if (!sorted_core[j]) return;
-    const vec3f p = g.points[j];
     const std::uint32_t cell = g.cell_of[j], cb = g.cell_start[cell], ce = g.cell_start[cell + 1];
-    for (int c = split.first(t), end = split.last(t, tasks); c < end; ++c) {
-      if (c == 9) {
-        link_in_cell(j, p, cb);
-        continue;
-      }
-      if (j - cb >= reps) continue;
+    if (j - cb >= reps) return;
+    const vec3f p = g.points[j];
+    for (int c = split.first(t), end = split.last(t, 9); c < end; ++c) {
       std::uint32_t b = 0, e = 0;
       g.column(j, c, b, e);
       if (c != 4) {
@@ -150,7 +159,8 @@ struct min_input_index {
   view<const std::uint32_t> order, sorted_root;
   view<std::uint32_t> first;
   DISC_HD void operator()(std::size_t j) const {
-    atomic_fetch_min(first[sorted_root[j]], order[j]);
+    // Sorted neighbours share roots: the warp combines them, one atomic a root.
+    atomic_min_combined(first[sorted_root[j]], order[j]);
   }
 };
 
@@ -173,17 +183,15 @@ void dbscan_unite_cores(const P& policy, grid_ref g, double eps2,
   buffer<std::uint32_t, M> root(policy, n), name(policy, n);
   buffer<std::uint64_t, M> vote(policy, n_seg);
   auto r = root.view();
-  for_each_indices(policy, sequence_loop(r, std::uint32_t{0}), fill_loop(vote, std::uint64_t{0}),
-                   fill_loop(name, ~std::uint32_t{0}));
-  const column_split link_split{per_column ? std::uint32_t{link_sparse_neighbours::tasks} : 1u};
-  for_each_index(policy, n * link_split.tasks,
-                 link_sparse_neighbours{g, eps2, sorted_core, r, link_split});
+  for_each_indices(policy, index_loop{n, hook_in_cell{g, eps2, sorted_core, r}},
+                   fill_loop(vote, std::uint64_t{0}), fill_loop(name, ~std::uint32_t{0}));
+  const column_split split{per_column ? 9u : 1u};
+  for_each_index(policy, n * split.tasks, link_sparse_neighbours{g, eps2, sorted_core, r, split});
   uf_flatten(policy, r);
   for_each_index(policy, n_seg * vote_largest_root::samples,
                  vote_largest_root{offsets, sorted_core, r, vote.view()});
-  const column_split unite_split{per_column ? 9u : 1u};
-  for_each_index(policy, n * unite_split.tasks,
-                 unite_unskipped{g, eps2, sorted_core, vote.view(), r, unite_split});
+  for_each_index(policy, n * split.tasks,
+                 unite_unskipped{g, eps2, sorted_core, vote.view(), r, split});
   uf_flatten(policy, r);
   for_each_index(policy, n, min_input_index{g.order, r, name.view()});
   for_each_index(policy, n, write_input_root{g.order, r, name.view(), parent});

@@ -25,6 +25,32 @@ DISC_HD std::size_t lower_bound_index(view<T> sorted, std::remove_const_t<T> x) 
   return lo;
 }
 
+/// lower_bound_index of a and of b in one loop. A GPU thread's binary search is a chain of
+/// dependent loads; two searches stepped together keep two loads in flight, so the pair costs
+/// about one search's latency.
+template <class T>
+DISC_HD void lower_bound_pair(view<T> sorted, std::remove_const_t<T> a, std::remove_const_t<T> b,
+                              std::size_t& ia, std::size_t& ib) {
+  std::size_t lo_a = 0, hi_a = sorted.size(), lo_b = 0, hi_b = sorted.size();
+  while (lo_a < hi_a || lo_b < hi_b) {
+    const std::size_t mid_a = lo_a + (hi_a - lo_a) / 2, mid_b = lo_b + (hi_b - lo_b) / 2;
+    if (lo_a < hi_a) {
+      if (sorted[mid_a] < a)
+        lo_a = mid_a + 1;
+      else
+        hi_a = mid_a;
+    }
+    if (lo_b < hi_b) {
+      if (sorted[mid_b] < b)
+        lo_b = mid_b + 1;
+      else
+        hi_b = mid_b;
+    }
+  }
+  ia = lo_a;
+  ib = lo_b;
+}
+
 /// lower_bound_index as a 32-bit index, for arrays indexed by std::uint32_t (the caller keeps
 /// the view under 2^32 elements).
 template <class T>

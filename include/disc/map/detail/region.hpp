@@ -83,9 +83,10 @@ struct region_pairs {
     const std::int32_t x = r.lo[0] + static_cast<std::int32_t>(k);
     const instance_record& ir = rec[instance(p)];
     const auto own = heap.subview(ir.voxel_begin, ir.voxel_count);
-    const std::size_t b = lower_bound_index(own, voxel_key::pack(x, r.lo[1], r.lo[2]));
-    const std::size_t e = lower_bound_index(
-        own, voxel_key{voxel_key::pack(x, r.hi[1], voxel_key::max_coordinate).bits + 1});
+    std::size_t b = 0, e = 0;
+    lower_bound_pair(own, voxel_key::pack(x, r.lo[1], r.lo[2]),
+                     voxel_key{voxel_key::pack(x, r.hi[1], voxel_key::max_coordinate).bits + 1}, b,
+                     e);
     return {ir.voxel_begin + static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(e - b),
             r.lo[2], r.hi[2], instance(p)};
   }

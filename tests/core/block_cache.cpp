@@ -73,7 +73,9 @@ TEST_CASE("block_cache takes the last block kept under a key, within its budget"
       REQUIRE(cache.take(key) == m.take(key));
     } else {
       const int parity = static_cast<int>(rng() % 3);  // 2 drains everything
-      const auto select = [&](int k) { return parity == 2 || k % 2 == parity; };
+      const auto select = [&](int k) {
+        return parity == 2 || k % 2 == parity;
+      };
       std::vector<kept> given;
       cache.drain(select, [&](int k, void* p, std::size_t n) { given.push_back({k, p, n}); });
       auto expected = m.drain(select);

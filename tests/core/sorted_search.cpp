@@ -51,8 +51,8 @@ TEMPLATE_TEST_CASE("lower_bound_pair and lower_bound_index equal std::lower_boun
     }
     std::vector<std::uint64_t> want(2 * m);
     for (std::size_t q = 0; q < m; ++q) {
-      want[2 * q] = static_cast<std::uint64_t>(
-          std::lower_bound(sorted.begin(), sorted.end(), a[q]) - sorted.begin());
+      want[2 * q] = static_cast<std::uint64_t>(std::lower_bound(sorted.begin(), sorted.end(), a[q])
+                                               - sorted.begin());
       want[2 * q + 1] = static_cast<std::uint64_t>(
           std::lower_bound(sorted.begin(), sorted.end(), b[q]) - sorted.begin());
     }
@@ -60,9 +60,9 @@ TEMPLATE_TEST_CASE("lower_bound_pair and lower_bound_index equal std::lower_boun
                b_dev = disc::to_buffer(policy, b);
     disc::buffer<std::uint64_t, disc::memory_space_t<TestType>> pair(policy, 2 * m),
         single(policy, 2 * m);
-    disc::for_each_index(policy, m,
-                         search_pair{s_dev.view(), a_dev.view(), b_dev.view(), pair.view(),
-                                     single.view()});
+    disc::for_each_index(
+        policy, m,
+        search_pair{s_dev.view(), a_dev.view(), b_dev.view(), pair.view(), single.view()});
     REQUIRE(disc::to_host(policy, pair) == want);
     REQUIRE(disc::to_host(policy, single) == want);
   }

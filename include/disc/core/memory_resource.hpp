@@ -148,7 +148,9 @@ struct stream_block_key {
 struct stream_block_key_hash {
   std::size_t operator()(const stream_block_key& k) const noexcept {
     std::size_t h = std::hash<const void*>{}(k.stream);
-    const auto mix = [&h](std::size_t v) { h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2); };
+    const auto mix = [&h](std::size_t v) {
+      h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    };
     mix(k.thread);
     mix(static_cast<std::size_t>(k.device));
     mix(k.bytes);

@@ -63,9 +63,9 @@ void dbscan_core_flags(const P& policy, grid_ref g, double eps2, std::uint32_t m
   buffer<std::uint32_t, M> counts(policy, n * split.tasks);
   for_each_index(policy, counts.size(),
                  count_column_neighbours{g, eps2, min_points, counts.view(), split});
-  for_each_index(policy, n,
-                 write_core_flag{g.order, counts.view(), split.tasks, min_points, core,
-                                 sorted_core});
+  for_each_index(
+      policy, n,
+      write_core_flag{g.order, counts.view(), split.tasks, min_points, core, sorted_core});
 }
 
 /// Writes rank[i] = 1 where point i (< n) is a core point and its component's root.
@@ -169,8 +169,8 @@ void dbscan_borders(const P& policy, grid_ref g, double eps2, view<const std::ui
   buffer<std::int32_t, M> best(policy, n * split.tasks);
   for_each_index(policy, best.size(),
                  border_label_part{g, eps2, sorted_core, labels, best.view(), split});
-  for_each_index(policy, n, write_border_label{g.order, sorted_core, best.view(), split.tasks,
-                                               labels});
+  for_each_index(policy, n,
+                 write_border_label{g.order, sorted_core, best.view(), split.tasks, labels});
 }
 
 /// The per-segment summary outputs (see dbscan_result).

@@ -92,8 +92,7 @@ void sort_bits(const cuda& policy, buffer<K, device_memory>& keys, int bits) {
   if (keys.size() < 2) return;
   double_buffer<K> k(policy, keys);
   cub_radix_sort(policy, "cub::DeviceRadixSort::SortKeys", [&](void* temp, std::size_t& bytes) {
-    return cub::DeviceRadixSort::SortKeys(temp, bytes, k.db, keys.size(), 0, bits,
-                                          policy.stream());
+    return cub::DeviceRadixSort::SortKeys(temp, bytes, k.db, keys.size(), 0, bits, policy.stream());
   });
   k.settle();
 }

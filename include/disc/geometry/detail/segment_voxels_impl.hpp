@@ -112,8 +112,7 @@ buffer<std::uint32_t, M> sort_segment_points(const P& policy, const segment_poin
     const int code_bits = key_bits_for(cells - 1);
     for_each_index(policy, m,
                    write_segment_voxel_code{src, ids.view(), keys.view(), code, code_bits});
-    sort_by_key_bits(policy, keys, ids,
-                            code_bits + key_bits_for(segments > 0 ? segments - 1 : 0));
+    sort_by_key_bits(policy, keys, ids, code_bits + key_bits_for(segments > 0 ? segments - 1 : 0));
     return ids;
   }
   for_each_index(policy, m, write_voxel_bits{src, ids.view(), keys.view()});

@@ -31,10 +31,21 @@ inline constexpr std::size_t single_block_tile =
 /// microseconds of one block, less than a device-wide call's second launch costs the CPU.
 inline constexpr std::size_t single_block_limit = 4 * single_block_tile;
 
-/// Whether a scan of n values of type T takes the one-block path (T lives in registers).
+/// Whether a scan or selection of n values of type T takes the one-block path (T lives in
+/// registers).
 template <class T>
 constexpr bool single_block_fits(std::size_t n) {
   return n <= single_block_limit && sizeof(T) <= 16 && std::is_trivially_copyable_v<T>;
+}
+
+/// Scans take the one-block path up to two tiles only: a thread's blocked loads are not
+/// coalesced, and at four tiles one block took 15.9 us where CUB's two launches took 8.9
+/// (docs/benchmarks.md, session 22); DBSCAN's numbering waited for two such scans a frame.
+inline constexpr std::size_t single_block_scan_limit = 2 * single_block_tile;
+
+template <class T>
+constexpr bool single_block_scan_fits(std::size_t n) {
+  return n <= single_block_scan_limit && single_block_fits<T>(n);
 }
 
 /// The scan of [in, in + n) into out (which may be in), in tiles of one block. Exclusive scans

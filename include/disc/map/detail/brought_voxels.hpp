@@ -10,6 +10,7 @@
 #include <disc/core/detail/sort_bits.hpp>
 #include <disc/core/detail/sorted_search.hpp>
 #include <disc/map/detail/plan.hpp>
+#include <disc/map/detail/region.hpp>
 #include <disc/map/instance_map.hpp>
 
 #include <cstdint>
@@ -179,16 +180,63 @@ struct write_pair {
   }
 };
 
-/// The permutation that orders v by (survivor, voxel), stably: by voxel, then by survivor.
+/// One radix key for a (survivor, voxel) pair: the survivor id above the voxel's region code
+/// (row-major x, y, z in the voxel range of a box that holds every brought voxel, which keeps
+/// the voxel keys' order). Sorting it orders the pairs by survivor, then voxel, in id bits +
+/// code bits (about 32 for a frame of a large scene) where a voxel key alone takes 64. Not
+/// `fits` when the box is unknown or its range has no 32-bit code.
+struct pair_sort_code {
+  region_coder coder;
+  int bits = 64;
+  bool fits = false;
+
+  /// The code for voxels whose cubes make up `box` (voxel_range's reading) and ids below
+  /// 2^id_bits.
+  static pair_sort_code of(const aabb<float>& box, float voxel_size, int id_bits) {
+    pair_sort_code c;
+    if (!is_valid(box) || !(voxel_size > 0)) return c;
+    const voxel_range r = voxel_range::of(box, voxel_size);
+    c.coder = region_coder::of({r.lo[0], r.lo[1], r.lo[2]}, {r.hi[0], r.hi[1], r.hi[2]});
+    c.bits = id_bits + c.coder.bits;
+    c.fits = c.coder.framed && c.bits <= 64;
+    return c;
+  }
+  [[nodiscard]] DISC_HD std::uint64_t key(std::uint32_t survivor, voxel_key k) const {
+    return (std::uint64_t{survivor} << coder.bits) | coder.name(k);
+  }
+};
+
+/// sort_keys[i] = pair i's sort code, order[i] = i.
+struct write_pair_sort_key {
+  pair_sort_code code;
+  view<const std::uint64_t> keys;
+  view<const std::uint32_t> surv;
+  view<std::uint64_t> sort_keys;
+  view<std::uint32_t> order;
+  DISC_HD void operator()(std::size_t i) const {
+    sort_keys[i] = code.key(surv[i], voxel_key{keys[i]});
+    order[i] = static_cast<std::uint32_t>(i);
+  }
+};
+
+/// The permutation that orders v by (survivor, voxel), stably: one sort of `code`'s keys where
+/// it fits, else by voxel, then by survivor.
 template <class P, class M = memory_space_t<P>>
-buffer<std::uint32_t, M> pair_order(const P& policy, const survivor_voxels<M>& v, int id_bits) {
+buffer<std::uint32_t, M> pair_order(const P& policy, const survivor_voxels<M>& v, int id_bits,
+                                    const pair_sort_code& code) {
   const std::size_t n = v.keys.size();
   buffer<std::uint64_t, M> keys(policy, n);
-  buffer<std::uint32_t, M> order(policy, n), surv(policy, n);
+  buffer<std::uint32_t, M> order(policy, n);
+  if (code.fits) {
+    for_each_index(policy, n, write_pair_sort_key{code, v.keys, v.surv, keys.view(), order.view()});
+    sort_by_key_bits(policy, keys, order, code.bits);
+    return order;
+  }
+  buffer<std::uint32_t, M> surv(policy, n);
   for_each_indices(policy, copy_loop(v.keys, keys), sequence_loop(order, 0u));
   sort_by_key(policy, keys, order);
   gather(policy, order, v.surv, surv);
-  sort_values_by_key_bits(policy, surv.view(), order.view(), id_bits);
+  sort_by_key_bits(policy, surv, order, id_bits);
   return order;
 }
 
@@ -208,9 +256,12 @@ struct added_start_of {
 /// the plan's, unique and ascending. One wait for the device: the pairs' counts.
 template <class P, class M = memory_space_t<P>>
 brought_voxels<M> bring_voxels(const P& policy, const node_voxels& nv, const frame_plan<M>& plan,
-                               std::uint32_t first_new, view<const std::uint32_t> survivors) {
+                               std::uint32_t first_new, view<const std::uint32_t> survivors,
+                               float voxel_size) {
   const survivor_voxels<M> members = member_voxels(policy, nv, plan);
-  const buffer<std::uint32_t, M> order = pair_order(policy, members, plan.id_bits());
+  const buffer<std::uint32_t, M> order =
+      pair_order(policy, members, plan.id_bits(),
+                 pair_sort_code::of(plan.brought_box, voxel_size, plan.id_bits()));
   const std::size_t n = order.size(), r = survivors.size();
   const sorted_members m{order.view(),
                          members.keys.view(),

@@ -17,6 +17,10 @@
 #include <thrust/reduce.h>
 #include <thrust/scan.h>
 
+#if DISC_HAS_CUDA
+#include <cub/device/device_scan.cuh>
+#endif
+
 #include <cstddef>
 #include <type_traits>
 
@@ -53,7 +57,9 @@ void transform_reduce_into(const P& policy, std::size_t n, F f, T init, Op op, v
 }
 
 /// out[i] = in[0] op ... op in[i]. `in` and `out` have equal sizes and may be the same view.
-/// On CUDA a short input is scanned by one block in one launch (detail/single_block.hpp).
+/// On CUDA a short input is scanned by one block in one launch (detail/single_block.hpp), a
+/// longer one by CUB's DeviceScan, called directly: through Thrust a scan made some 40 runtime
+/// calls, and a frame makes about ten such scans.
 template <execution_policy P, viewable In, viewable Out, class Op = plus>
 void inclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, Op op = {}) {
   auto in = as_view(in_arg);
@@ -67,6 +73,12 @@ void inclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, Op op = {}) {
     if (detail::single_block_scan_fits<T>(in.size()))
       return detail::single_block_scan<false>(policy.stream(), "disc::inclusive_scan", in.begin(),
                                               out.begin(), in.size(), T{}, op);
+    detail::cub_run(policy, "disc::inclusive_scan", "cub::DeviceScan::InclusiveScan", 0,
+                    [&](void* temp, std::size_t& bytes, unsigned char*) {
+                      return cub::DeviceScan::InclusiveScan(temp, bytes, in.begin(), out.begin(),
+                                                            op, in.size(), policy.stream());
+                    });
+    return;
   }
 #endif
   detail::with_thrust(policy, "disc::inclusive_scan", [&](auto&& tp) {
@@ -86,6 +98,12 @@ void exclusive_scan(const P& policy, In&& in_arg, Out&& out_arg, T init, Op op =
     if (detail::single_block_scan_fits<T>(in.size()))
       return detail::single_block_scan<true>(policy.stream(), "disc::exclusive_scan", in.begin(),
                                              out.begin(), in.size(), init, op);
+    detail::cub_run(policy, "disc::exclusive_scan", "cub::DeviceScan::ExclusiveScan", 0,
+                    [&](void* temp, std::size_t& bytes, unsigned char*) {
+                      return cub::DeviceScan::ExclusiveScan(temp, bytes, in.begin(), out.begin(),
+                                                            op, init, in.size(), policy.stream());
+                    });
+    return;
   }
 #endif
   detail::with_thrust(policy, "disc::exclusive_scan", [&](auto&& tp) {

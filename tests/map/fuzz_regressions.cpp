@@ -4,7 +4,10 @@
 
 #include <disc/map/serialize.hpp>
 
+#include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 namespace map_fuzz_regressions_test {
 using namespace map_scene_test;
@@ -68,4 +71,77 @@ TEST_CASE("fuzz: a mapper config with a bad front-end setting fails at construct
   rejects([](disc::mapper_config& c) { c.frontend.min_keep_fraction = 1.5; }, "min_keep_fraction");
   rejects([](disc::mapper_config& c) { c.frontend.filter.min_confidence = NAN; }, "min_confidence");
   rejects([](disc::mapper_config& c) { c.frontend.filter.max_bbox_ratio = NAN; }, "max_bbox_ratio");
+}
+
+TEMPLATE_TEST_CASE("fuzz: a map file whose records disagree with their voxels is rejected",
+                   "[map][fuzz]", DISC_TEST_POLICIES) {
+  using namespace map_fuzz_regressions_test;
+  // disc_fuzz_map_file (CI, stop 34): a record whose box lay 2^32 voxels from its voxels loaded,
+  // and finalize's region search converted that coordinate to int (UBSan: float-cast-overflow).
+  // load_map now checks every alive record's box against its voxels' cubes and that its voxels
+  // ascend, which the overlap's binary searches need.
+  const auto policy = disc_test::make_policy<TestType>();
+  const disc_test::temp_dir dir("disc_fuzz_regression_");
+  disc::mapper<TestType> m(policy, small_config(), channels, channels);
+  const feature_model dino(43, 2), clip(44, 2);
+  const std::vector<box_object> boxes{{{-0.3f, -0.3f, 0.0f}, {0.0f, 0.3f, 0.4f}, 1},
+                                      {{0.1f, -0.3f, 0.0f}, {0.4f, 0.3f, 0.3f}, 2}};
+  const auto f = make_frame(
+      policy, boxes, look_at({1.5f, 0, 0.6f}, {0, 0, 0.2f}), dino, clip, 2,
+      [](int id, int, int) { return id; }, 5);
+  m.integrate(f.input());
+  const auto file = dir.path / "good.discmap";
+  disc::save_map(policy, m.map(), m.frames(), file);
+  std::ifstream in(file, std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+  const auto rec = disc::to_host(policy, m.map().records());
+  REQUIRE(rec.size() == 2);
+  REQUIRE((rec[0].alive == 1 && rec[0].voxel_count >= 2));
+  // The file's offsets (docs/api/map.md): a 52-byte header, then 52-byte records (box at 8), then
+  // the keys; the hash over every byte before it is recomputed so the content checks run.
+  constexpr std::size_t header = 52, record = 52, box_at = 8;
+  const std::size_t keys_at = header + rec.size() * record;
+  const auto load = [&](std::vector<char> b) {
+    b.resize(b.size() - 8);
+    const std::uint64_t h = disc::detail::fnv1a(b, b.size());
+    const char* hp = reinterpret_cast<const char*>(&h);
+    b.insert(b.end(), hp, hp + 8);
+    const auto bad = dir.path / "bad.discmap";
+    std::ofstream(bad, std::ios::binary).write(b.data(), static_cast<std::streamsize>(b.size()));
+    return disc::load_map(policy, bad);
+  };
+  REQUIRE(load(bytes).map.alive_count() == 2);  // the rewrite alone changes nothing
+  const auto with_box_float = [&](std::size_t face, float value) {
+    auto b = bytes;
+    std::memcpy(b.data() + header + box_at + face * 4, &value, 4);
+    return b;
+  };
+  const float s = m.map().voxel_size();
+  const std::string not_union = "record 0: its box is not the union of its voxels' cubes";
+  disc_test::require_disc_error([&] { (void)load(with_box_float(0, -4.294967296e9f * s)); },
+                                not_union);
+  disc_test::require_disc_error([&] { (void)load(with_box_float(4, NAN)); }, not_union);
+  disc_test::require_disc_error([&] { (void)load(with_box_float(5, INFINITY)); }, not_union);
+  disc_test::require_disc_error([&] { (void)load(with_box_float(3, rec[0].box.max.x + s)); },
+                                not_union);
+  // Within a quarter voxel is rounding, not a different box: it loads.
+  REQUIRE(load(with_box_float(2, rec[0].box.min.z + 0.2f * s)).map.alive_count() == 2);
+  // Voxels out of order, duplicated, or not keys.
+  const auto with_key = [&](std::size_t k, std::uint64_t value) {
+    auto b = bytes;
+    std::memcpy(b.data() + keys_at + (rec[0].voxel_begin + k) * 8, &value, 8);
+    return b;
+  };
+  const auto key = [&](std::size_t k) {
+    return m.map().voxels_of(policy, 0)[k].bits;
+  };
+  const std::string order = "record 0: voxel 1 is not a key above the previous one";
+  disc_test::require_disc_error([&] { (void)load(with_key(1, key(0))); }, order);
+  disc_test::require_disc_error([&] { (void)load(with_key(1, key(0) - 1)); }, order);
+  disc_test::require_disc_error([&] { (void)load(with_key(1, ~std::uint64_t{0})); }, order);
+  // An alive record without voxels has no box.
+  auto hollow = bytes;
+  const std::uint32_t zero = 0;
+  std::memcpy(hollow.data() + header + record + 4, &zero, 4);
+  disc_test::require_disc_error([&] { (void)load(hollow); }, "record 1 has a box but no voxels");
 }

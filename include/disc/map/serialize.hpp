@@ -89,6 +89,43 @@ struct byte_reader {
   }
 };
 
+/// Throws unless alive record i's voxels are keys in strictly ascending order and its box is the
+/// union of their cubes, each face within a quarter voxel (the backends may round the products
+/// differently); one without voxels must have no box. The overlap's searches rely on both, and
+/// a box far from its voxels would overflow their voxel coordinates.
+inline void check_record_voxels(const std::vector<instance_record>& rec, std::size_t i,
+                                const std::vector<std::uint64_t>& keys, float size,
+                                const std::string& file) {
+  const instance_record& x = rec[i];
+  if (!x.alive) return;
+  const std::string what = file + ": record " + std::to_string(i);
+  if (x.voxel_count == 0) {
+    require(!is_valid(x.box), "disc::load_map", what + " has a box but no voxels");
+    return;
+  }
+  constexpr auto top = std::numeric_limits<std::int64_t>::max();
+  std::int64_t lo[3] = {top, top, top}, hi[3] = {-top, -top, -top};
+  for (std::uint32_t k = 0; k < x.voxel_count; ++k) {
+    const std::uint64_t b = keys[x.voxel_begin + k];
+    require(b >> 63 == 0 && (k == 0 || keys[x.voxel_begin + k - 1] < b), "disc::load_map",
+            what + ": voxel " + std::to_string(k) + " is not a key above the previous one");
+    const auto c = voxel_key{b}.coordinates();
+    const std::int64_t v[3] = {c.x, c.y, c.z};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], v[a]);
+      hi[a] = std::max(hi[a], v[a] + 1);
+    }
+  }
+  const float mn[3] = {x.box.min.x, x.box.min.y, x.box.min.z};
+  const float mx[3] = {x.box.max.x, x.box.max.y, x.box.max.z};
+  const auto near = [&](float face, std::int64_t k) {
+    return std::isfinite(face) && std::abs(double{face} / size - static_cast<double>(k)) <= 0.25;
+  };
+  for (int a = 0; a < 3; ++a)
+    require(near(mn[a], lo[a]) && near(mx[a], hi[a]), "disc::load_map",
+            what + ": its box is not the union of its voxels' cubes");
+}
+
 /// Writes a bank's n rows; rows it lacks (a colour bank a custom mapper never filled) are
 /// written as zeros with weight 0, i.e. never observed.
 template <class P, class M>
@@ -211,6 +248,7 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
     require(std::uint64_t{x.voxel_begin} + x.voxel_count <= v && (x.alive == 0 || x.alive == 1)
                 && (x.parent == instance_record::none || x.parent < n),
             where, name + ": record " + std::to_string(i) + " is inconsistent");
+    detail::check_record_voxels(rec, i, keys, voxel_size, name);
     alive += x.alive;
     live += x.alive ? x.voxel_count : 0;
   }

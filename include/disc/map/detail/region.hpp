@@ -275,8 +275,8 @@ void region_items(const P& policy, const region_pairs& rp, const node_voxels& nv
   for_each_index(policy, inside, instance_to_node{nv.active, ov});
   for_each_range_element(policy, seg_offsets.view(), seg_total,
                          segment_item{nv, coder, a, inside, kv, ov});
-  sort_by_key_bits(policy, keys, owners,
-                   coder.bits);  // stable: owners stay ascending within a voxel
+  // Stable: owners stay ascending within a voxel.
+  sort_by_key_bits(policy, keys, owners, coder.bits);
 }
 
 }  // namespace disc::detail

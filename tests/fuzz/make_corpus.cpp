@@ -10,6 +10,7 @@
 #include <disc/map.hpp>
 
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 
 namespace {
@@ -151,6 +152,11 @@ void map_seeds() {
   const std::string bytes = read_bytes(tmp);
   seed("map_file", "plane_fixhash.bin", std::string("\x01", 1) + bytes);
   seed("map_file", "plane.bin", std::string("\x00", 1) + bytes);
+  // Finding 4 (docs/reliability.md): record 0's box 2^32 voxels below its voxels.
+  std::string far = bytes;
+  const float far_x = -4294967296.0f * c.frontend.voxel_size;
+  std::memcpy(far.data() + 52 + 8, &far_x, sizeof far_x);  // header, then the record's box
+  seed("map_file", "regression-far-box_fixhash.bin", std::string("\x01", 1) + far);
   m.finalize();
   disc::save_map(policy, m.map(), m.frames(), tmp);
   seed("map_file", "plane_finalized_fixhash.bin", std::string("\x01", 1) + read_bytes(tmp));

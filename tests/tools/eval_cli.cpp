@@ -151,7 +151,9 @@ struct map_files {
         REQUIRE(disc::voxel_of(p, size, k) == disc::voxel_status::ok);
         heap.push_back(k);
         centres.push_back(k.centre(size));
-        rec[id].box = disc::expand(rec[id].box, k.centre(size));
+        // An instance's box is the union of its voxels' cubes, which load_map checks.
+        const vec3f lo = k.corner(size);
+        rec[id].box = disc::expand(disc::expand(rec[id].box, lo), lo + vec3f{size, size, size});
       }
     }
     disc::instance_map<disc::host_memory> m(policy, size, 2, 3);

@@ -10,26 +10,18 @@
 
 namespace disc::detail {
 
-/// One bisection step of a lower-bound search for x over [lo, hi): nothing once the range is
-/// empty.
-template <class T>
-DISC_HD void bisect_lower(view<T> sorted, const std::remove_const_t<T>& x, std::size_t& lo,
-                          std::size_t& hi) {
-  if (lo >= hi) return;
-  const std::size_t mid = lo + (hi - lo) / 2;
-  if (sorted[mid] < x)
-    lo = mid + 1;
-  else
-    hi = mid;
-}
-
 /// The first i in sorted[0, n) with sorted[i] >= x, or n when every element is < x (`sorted`
 /// ascending). `x` takes the element type, so the view alone picks T.
 template <class T>
 DISC_HD std::size_t lower_bound_index(view<T> sorted, std::remove_const_t<T> x) {
   std::size_t lo = 0, hi = sorted.size();
-  while (lo < hi)
-    bisect_lower(sorted, x, lo, hi);
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (sorted[mid] < x)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
   return lo;
 }
 
@@ -39,12 +31,24 @@ DISC_HD std::size_t lower_bound_index(view<T> sorted, std::remove_const_t<T> x) 
 template <class T>
 DISC_HD void lower_bound_pair(view<T> sorted, std::remove_const_t<T> a, std::remove_const_t<T> b,
                               std::size_t& ia, std::size_t& ib) {
-  std::size_t hi_a = sorted.size(), hi_b = sorted.size();
-  ia = ib = 0;
-  while (ia < hi_a || ib < hi_b) {
-    bisect_lower(sorted, a, ia, hi_a);
-    bisect_lower(sorted, b, ib, hi_b);
+  std::size_t lo_a = 0, hi_a = sorted.size(), lo_b = 0, hi_b = sorted.size();
+  while (lo_a < hi_a || lo_b < hi_b) {
+    const std::size_t mid_a = lo_a + (hi_a - lo_a) / 2, mid_b = lo_b + (hi_b - lo_b) / 2;
+    if (lo_a < hi_a) {
+      if (sorted[mid_a] < a)
+        lo_a = mid_a + 1;
+      else
+        hi_a = mid_a;
+    }
+    if (lo_b < hi_b) {
+      if (sorted[mid_b] < b)
+        lo_b = mid_b + 1;
+      else
+        hi_b = mid_b;
+    }
   }
+  ia = lo_a;
+  ib = lo_b;
 }
 
 /// lower_bound_index as a 32-bit index, for arrays indexed by std::uint32_t (the caller keeps

@@ -139,6 +139,10 @@ TEMPLATE_TEST_CASE("fuzz: a map file whose records disagree with their voxels is
   disc_test::require_disc_error([&] { (void)load(with_key(1, key(0))); }, order);
   disc_test::require_disc_error([&] { (void)load(with_key(1, key(0) - 1)); }, order);
   disc_test::require_disc_error([&] { (void)load(with_key(1, ~std::uint64_t{0})); }, order);
+  // Two alive records over the same voxels (a file could make the checks quadratic).
+  auto shared = bytes;
+  std::memcpy(shared.data() + header + record, &rec[0].voxel_begin, 4);
+  disc_test::require_disc_error([&] { (void)load(shared); }, "records 0 and 1 share voxels");
   // An alive record without voxels has no box.
   auto hollow = bytes;
   const std::uint32_t zero = 0;

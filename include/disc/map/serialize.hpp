@@ -27,6 +27,7 @@
 #include <limits>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace disc {
@@ -88,6 +89,24 @@ struct byte_reader {
     return v;
   }
 };
+
+/// Throws unless the alive records' voxel ranges are disjoint, as save_map writes them, so that
+/// no voxel is checked (or counted in the map) twice.
+inline void check_disjoint_voxels(const std::vector<instance_record>& rec,
+                                  const std::string& file) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> ranges;  // (first voxel, id)
+  for (std::size_t i = 0; i < rec.size(); ++i)
+    if (rec[i].alive && rec[i].voxel_count > 0)
+      ranges.emplace_back(rec[i].voxel_begin, static_cast<std::uint32_t>(i));
+  std::sort(ranges.begin(), ranges.end());
+  for (std::size_t k = 1; k < ranges.size(); ++k) {
+    const instance_record& before = rec[ranges[k - 1].second];
+    require(std::uint64_t{before.voxel_begin} + before.voxel_count <= ranges[k].first,
+            "disc::load_map",
+            file + ": records " + std::to_string(ranges[k - 1].second) + " and "
+                + std::to_string(ranges[k].second) + " share voxels");
+  }
+}
 
 /// Throws unless alive record i's voxels are keys in strictly ascending order and its box is the
 /// union of their cubes, each face within a quarter voxel (the backends may round the products
@@ -248,10 +267,12 @@ loaded_map<M> load_map(const P& policy, const std::filesystem::path& file) {
     require(std::uint64_t{x.voxel_begin} + x.voxel_count <= v && (x.alive == 0 || x.alive == 1)
                 && (x.parent == instance_record::none || x.parent < n),
             where, name + ": record " + std::to_string(i) + " is inconsistent");
-    detail::check_record_voxels(rec, i, keys, voxel_size, name);
     alive += x.alive;
     live += x.alive ? x.voxel_count : 0;
   }
+  detail::check_disjoint_voxels(rec, name);
+  for (std::size_t i = 0; i < rec.size(); ++i)
+    detail::check_record_voxels(rec, i, keys, voxel_size, name);
   loaded_map<M> out{instance_map<M>(policy, voxel_size, dc, cc),
                     static_cast<std::uint32_t>(frames)};
   out.map.dino_storage() = detail::get_bank<P, M>(policy, r, n, dc);
